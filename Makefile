@@ -1,0 +1,42 @@
+# surena-sim: set-up, demo, tests, benchmarks, lint. Everything runs inside .venv.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+export MUJOCO_GL ?= egl
+export PYOPENGL_PLATFORM ?= egl
+
+.PHONY: install demo test test-fast bench lint docs compare clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+demo: install
+	$(BIN)/surena-sim run paper-rock --video --out runs/demo
+
+test: install
+	$(BIN)/python -m pytest -q
+
+test-fast: install
+	$(BIN)/python -m pytest -q -m "not slow"
+
+bench: install
+	$(BIN)/surena-sim bench --json runs/bench.json
+
+lint: install
+	$(BIN)/ruff check surena_sim controllers tests examples
+	$(BIN)/ruff format --check surena_sim controllers tests examples
+
+docs: install
+	$(BIN)/python -m surena_sim.docs_maps
+
+compare: install
+	$(BIN)/python -m surena_sim.compare
+
+clean:
+	rm -rf $(VENV) build dist *.egg-info runs

@@ -1,0 +1,156 @@
+"""Support polygons: convex hulls of contact points on the ground plane, and distances to them.
+
+A support polygon is stored as its vertices in the world frame, ``(K, 2)`` metres, counter-clockwise.
+``K == 1`` is a point contact (the rock), ``K == 2`` a line contact (the beam), ``K >= 3`` an area.
+The geometry that produces the vertices (which contacts the feet make) lives in ``surena_sim.contacts``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_DEGENERATE_M = 1e-6  # hull extents below this collapse to a segment or a point, in [m]
+
+
+def convex_hull(points_in_world: np.ndarray) -> np.ndarray:
+    """Convex hull (monotone chain) of planar points.
+
+    Args:
+        points_in_world: points, shape ``(n, 2)`` in [m], n >= 1.
+
+    Returns:
+        Hull vertices counter-clockwise, shape ``(K, 2)``; K = 1 or 2 for degenerate sets.
+    """
+    pts = np.unique(np.round(np.asarray(points_in_world, dtype=float).reshape(-1, 2), 9), axis=0)
+    if len(pts) == 0:
+        raise ValueError("convex_hull needs at least one point")
+    if len(pts) <= 2:
+        if len(pts) == 2 and np.linalg.norm(pts[1] - pts[0]) < _DEGENERATE_M:
+            return pts[:1]
+        return pts
+
+    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    lower: list[np.ndarray] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-12:
+            lower.pop()
+        lower.append(p)
+    upper: list[np.ndarray] = []
+    for p in pts[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-12:
+            upper.pop()
+        upper.append(p)
+    hull = np.array(lower[:-1] + upper[:-1])
+    if len(hull) < 3:
+        # collinear set: keep the two extreme points
+        direction = pts[-1] - pts[0]
+        proj = pts @ direction
+        return np.array([pts[np.argmin(proj)], pts[np.argmax(proj)]])
+    return hull
+
+
+@dataclass(frozen=True)
+class SupportPolygon:
+    """Convex support region on the ground, in the world frame.
+
+    Attributes:
+        vertices_in_world: counter-clockwise vertices, shape ``(K, 2)`` in [m].
+        height_m: ground height of the contact, in [m] (z of the contact points).
+    """
+
+    vertices_in_world: np.ndarray
+    height_m: float = 0.0
+
+    @classmethod
+    def from_points(cls, points_in_world: np.ndarray, height_m: float = 0.0) -> SupportPolygon:
+        """Support polygon as the convex hull of contact points, shape ``(n, 2)`` in [m]."""
+        return cls(convex_hull(points_in_world), float(height_m))
+
+    @classmethod
+    def rectangle(cls, center_in_world: np.ndarray, length_m: float, width_m: float) -> SupportPolygon:
+        """Axis-aligned rectangle of ``length_m`` along x and ``width_m`` along y."""
+        cx, cy = float(center_in_world[0]), float(center_in_world[1])
+        hx, hy = 0.5 * length_m, 0.5 * width_m
+        return cls.from_points(np.array([[cx - hx, cy - hy], [cx + hx, cy - hy], [cx + hx, cy + hy], [cx - hx, cy + hy]]))
+
+    @property
+    def kind(self) -> str:
+        """``"point"``, ``"line"`` or ``"area"``."""
+        return {1: "point", 2: "line"}.get(len(self.vertices_in_world), "area")
+
+    @property
+    def center_in_world(self) -> np.ndarray:
+        """Centroid of the region (area centroid for polygons), shape ``(2,)`` in [m]."""
+        v = self.vertices_in_world
+        if len(v) < 3:
+            return v.mean(axis=0)
+        x, y = v[:, 0], v[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        cross = x * yn - xn * y
+        area = 0.5 * cross.sum()
+        if abs(area) < 1e-12:
+            return v.mean(axis=0)
+        return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounding box ``(lower, upper)``, each shape ``(2,)`` in [m]."""
+        return self.vertices_in_world.min(axis=0), self.vertices_in_world.max(axis=0)
+
+    def closest_point(self, point_in_world: np.ndarray) -> np.ndarray:
+        """Closest point of the region to ``point_in_world`` (itself if inside), shape ``(2,)``."""
+        p = np.asarray(point_in_world, dtype=float)[:2]
+        v = self.vertices_in_world
+        if len(v) == 1:
+            return v[0].copy()
+        if len(v) >= 3 and self._inside(p):
+            return p.copy()
+        best, best_d = v[0], np.inf
+        for a, b in zip(v, np.roll(v, -1, axis=0)[: len(v) if len(v) >= 3 else 1], strict=False):
+            ab = b - a
+            t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-18), 0.0, 1.0)
+            q = a + t * ab
+            d = float(np.linalg.norm(p - q))
+            if d < best_d:
+                best, best_d = q, d
+        return np.asarray(best, dtype=float)
+
+    def distance_outside(self, point_in_world: np.ndarray) -> float:
+        """Distance from the region to a point, 0 when inside, in [m]."""
+        p = np.asarray(point_in_world, dtype=float)[:2]
+        return float(np.linalg.norm(p - self.closest_point(p)))
+
+    def contains(self, point_in_world: np.ndarray, tolerance_m: float = 1e-9) -> bool:
+        """Whether the point lies in the region, up to ``tolerance_m``."""
+        return self.distance_outside(point_in_world) <= tolerance_m
+
+    def halfspaces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Inequalities ``A p <= b`` describing an area polygon: ``A`` shape ``(K, 2)``, ``b`` shape ``(K,)``.
+
+        For a point or line contact this is the axis-aligned bounding box (4 rows), which is exact for a
+        point and for a line along x or y.
+        """
+        v = self.vertices_in_world
+        if len(v) < 3:
+            lo, hi = self.bounds()
+            A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+            return A, np.array([hi[0], -lo[0], hi[1], -lo[1]])
+        edges = np.roll(v, -1, axis=0) - v
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        return normals, np.einsum("ij,ij->i", normals, v)
+
+    def margin_along(self, direction_in_world: np.ndarray, from_point_in_world: np.ndarray | None = None) -> float:
+        """Distance from a point (default the centre) to the boundary along a unit direction, in [m]."""
+        d = np.asarray(direction_in_world, dtype=float)[:2]
+        d = d / max(np.linalg.norm(d), 1e-12)
+        p0 = self.center_in_world if from_point_in_world is None else np.asarray(from_point_in_world)[:2]
+        # support function of the region in direction d, minus the point's projection
+        return max(0.0, float(np.max(self.vertices_in_world @ d) - p0 @ d))
+
+    def _inside(self, p: np.ndarray) -> bool:
+        A, b = self.halfspaces()
+        return bool(np.all(A @ p <= b + 1e-12))
