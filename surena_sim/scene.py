@@ -1,0 +1,388 @@
+"""Scenes: the robot, a terrain and a stance, composed in memory with MjSpec (no files written).
+
+``build_scene(terrain, support)`` loads ``models/surena3.xml`` and ``models/terrain/<terrain>.xml``, attaches
+the terrain to the robot's world (terrain names get the prefix ``terrain/``), sets the friction and the
+timestep, and computes the initial state:
+
+- ``both`` (floor only): keyframe ``stand``, both soles flat on the floor.
+- ``left`` / ``right``: the other leg lifted (hip and knee bent, foot kept flat) so its sole is
+  ``SWING_CLEARANCE_M`` above the stance sole (a little less, ~0.118 m, after the lean); both legs leaned
+  (hip roll / ankle roll, hip pitch / ankle pitch, pelvis upright, soles flat) until the whole-body CoM is
+  above the stance sole centre; then the robot is translated so the stance sole centre sits above the
+  support: on the floor where it was in ``stand``, on the lumber above the beam's centre line, on the rock
+  above its apex.
+- Contact settling: the stance sole(s) are lowered by the static contact penetration, found by a
+  root search on the vertical base force of ``mj_inverse`` at zero velocity and acceleration, so the
+  contact forces carry the weight and the robot starts at rest (no penetration transient). The joint
+  torques of that static equilibrium (``Scene.initial_ctrl``, also from ``mj_inverse``) hold the posture.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from surena_sim import robot as rb
+from surena_sim.errors import ModelError
+from surena_sim.paths import robot_xml, terrain_xml
+from surena_sim.support import SupportPolygon
+
+log = logging.getLogger(__name__)
+
+TERRAIN_PREFIX = "terrain/"
+SWING_CLEARANCE_M = 0.12
+#: terrain kind -> (valid supports, name of the terrain geom the stance sole stands on)
+TERRAINS: dict[str, tuple[tuple[str, ...], str]] = {
+    "floor": (("both", "left", "right"), "floor"),
+    "lumber": (("left", "right"), "beam"),
+    "rock": (("left", "right"), "rock"),
+}
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled scene and its initial state.
+
+    Attributes:
+        model: the compiled robot + terrain model.
+        robot_model: the robot alone (compiled from ``models/surena3.xml``), for parameters in ``stand``.
+        initial_qpos: initial generalized positions, shape ``(nq,)``.
+        initial_qvel: initial generalized velocities (zero), shape ``(nv,)``.
+        initial_ctrl: joint torques of the initial static equilibrium, shape ``(nu,)`` in [N m].
+        terrain: ``"floor"``, ``"lumber"`` or ``"rock"``.
+        support: ``"both"``, ``"left"`` or ``"right"``.
+        stance_sides: the sides whose soles carry the robot, e.g. ``("left", "right")``.
+        swing_sides: the other sides (lifted feet).
+        friction: sole / terrain sliding friction coefficient.
+        support_height_m: height of the stance support's top (0 floor, beam top, rock apex), in [m].
+        support_geom_id: geom the stance sole(s) stand on (floor plane, beam box or rock sphere).
+        terrain_geom_ids: every terrain geom.
+        robot_geom_ids: every robot geom.
+        sole_geom_ids, foot_body_ids, sole_site_ids, ankle_site_ids: per side ``"left"`` / ``"right"``.
+        ankle_force_adr, ankle_torque_adr: per side, index of the 3 values of the ankle force / torque
+            sensor in ``data.sensordata``.
+        root_body_id, torso_body_id: pelvis and torso bodies.
+
+    """
+
+    model: mujoco.MjModel
+    robot_model: mujoco.MjModel
+    initial_qpos: np.ndarray
+    initial_qvel: np.ndarray
+    initial_ctrl: np.ndarray
+    terrain: str
+    support: str
+    stance_sides: tuple[str, ...]
+    swing_sides: tuple[str, ...]
+    friction: float
+    support_height_m: float
+    support_geom_id: int
+    terrain_geom_ids: tuple[int, ...]
+    robot_geom_ids: tuple[int, ...]
+    sole_geom_ids: dict[str, int] = field(default_factory=dict)
+    foot_body_ids: dict[str, int] = field(default_factory=dict)
+    sole_site_ids: dict[str, int] = field(default_factory=dict)
+    ankle_site_ids: dict[str, int] = field(default_factory=dict)
+    ankle_force_adr: dict[str, int] = field(default_factory=dict)
+    ankle_torque_adr: dict[str, int] = field(default_factory=dict)
+    root_body_id: int = 1
+    torso_body_id: int = -1
+
+    @property
+    def support_geom_type(self) -> int:
+        """MuJoCo geom type (``mjtGeom``) of the support geom."""
+        return int(self.model.geom_type[self.support_geom_id])
+
+    def make_data(self) -> mujoco.MjData:
+        """Make a fresh MjData at the initial state (``initial_ctrl`` applied), after ``mj_forward``."""
+        data = mujoco.MjData(self.model)
+        self.reset_data(data)
+        return data
+
+    def reset_data(self, data: mujoco.MjData) -> None:
+        """Put ``data`` back at the initial state and run ``mj_forward``."""
+        mujoco.mj_resetData(self.model, data)
+        data.qpos[:] = self.initial_qpos
+        data.qvel[:] = self.initial_qvel
+        data.ctrl[:] = self.initial_ctrl
+        mujoco.mj_forward(self.model, data)
+
+
+def valid_supports(terrain: str) -> tuple[str, ...]:
+    """Return the supports a terrain allows (raises ModelError for an unknown terrain)."""
+    if terrain not in TERRAINS:
+        raise ModelError(f"unknown terrain {terrain!r}; valid: {', '.join(TERRAINS)}")
+    return TERRAINS[terrain][0]
+
+
+def build_scene(terrain: str, support: str, friction: float = 1.0, timestep: float = 0.001) -> Scene:
+    """Compose robot + terrain + stance in memory.
+
+    Args:
+        terrain: ``"floor"``, ``"lumber"`` or ``"rock"``.
+        support: ``"both"`` (floor only), ``"left"`` or ``"right"``.
+        friction: sliding friction coefficient of the soles and the terrain (> 0).
+        timestep: simulation timestep, in [s] (> 0, at most 0.002).
+
+    Returns:
+        The compiled Scene with its initial state.
+
+    """
+    supports = valid_supports(terrain)
+    if support not in supports:
+        raise ModelError(f"support {support!r} is not valid on {terrain!r}; valid: {', '.join(supports)}")
+    if not friction > 0.0:
+        raise ModelError(f"friction must be > 0, got {friction}")
+    if not 0.0 < timestep <= 0.002:
+        raise ModelError(f"timestep must be in (0, 0.002] s, got {timestep}")
+
+    robot_path, terrain_path = robot_xml(), terrain_xml(terrain)
+    for p in (robot_path, terrain_path):
+        if not p.is_file():
+            raise ModelError(f"model file not found: {p}")
+    spec = mujoco.MjSpec.from_file(str(robot_path))
+    robot_model = spec.compile()
+    terrain_spec = mujoco.MjSpec.from_file(str(terrain_path))
+    spec.attach(terrain_spec, frame=spec.worldbody.add_frame(), prefix=TERRAIN_PREFIX)
+    spec.option.timestep = timestep
+    for side in rb.SIDES:
+        spec.geom(rb.sole_geom(side)).friction[0] = friction
+    for g in spec.geoms:
+        if g.name.startswith(TERRAIN_PREFIX):
+            g.friction[0] = friction
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise ModelError(f"scene {terrain}/{support} does not compile: {exc}") from exc
+
+    stance = ("left", "right") if support == "both" else (support,)
+    swing = tuple(s for s in rb.SIDES if s not in stance)
+    support_geom_id = model.geom(TERRAIN_PREFIX + TERRAINS[terrain][1]).id
+    support_height = _support_top(model, support_geom_id)
+
+    ids = _ids(model)
+    qpos = _stance_qpos(model, stance, swing, support_height, support_geom_id)
+    qpos, ctrl = _settle_contact(model, qpos)
+
+    scene = Scene(
+        model=model,
+        robot_model=robot_model,
+        initial_qpos=qpos,
+        initial_qvel=np.zeros(model.nv),
+        initial_ctrl=ctrl,
+        terrain=terrain,
+        support=support,
+        stance_sides=stance,
+        swing_sides=swing,
+        friction=float(friction),
+        support_height_m=support_height,
+        support_geom_id=support_geom_id,
+        **ids,
+    )
+    _check_initial_contacts(scene)
+    return scene
+
+
+def _ids(model: mujoco.MjModel) -> dict:
+    terrain_geoms = tuple(g for g in range(model.ngeom) if model.geom(g).name.startswith(TERRAIN_PREFIX))
+    robot_geoms = tuple(g for g in range(model.ngeom) if model.geom_bodyid[g] != 0)
+
+    def sensor_adr(name: str) -> int:
+        return int(model.sensor_adr[model.sensor(name).id])
+
+    return dict(
+        terrain_geom_ids=terrain_geoms,
+        robot_geom_ids=robot_geoms,
+        sole_geom_ids={s: model.geom(rb.sole_geom(s)).id for s in rb.SIDES},
+        foot_body_ids={s: model.body(rb.foot_body(s)).id for s in rb.SIDES},
+        sole_site_ids={s: model.site(rb.sole_site(s)).id for s in rb.SIDES},
+        ankle_site_ids={s: model.site(rb.ankle_site(s)).id for s in rb.SIDES},
+        ankle_force_adr={s: sensor_adr(rb.ankle_force_sensor(s)) for s in rb.SIDES},
+        ankle_torque_adr={s: sensor_adr(rb.ankle_torque_sensor(s)) for s in rb.SIDES},
+        root_body_id=model.body(rb.ROOT_BODY).id,
+        torso_body_id=model.body(rb.TORSO_BODY).id,
+    )
+
+
+def _support_top(model: mujoco.MjModel, geom_id: int) -> float:
+    """Height of the highest point of a static terrain geom, in [m]."""
+    t = model.geom_type[geom_id]
+    pos, size = model.geom_pos[geom_id], model.geom_size[geom_id]
+    if t == mujoco.mjtGeom.mjGEOM_PLANE:
+        return float(pos[2])
+    if t == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(pos[2] + size[2])
+    if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(pos[2] + size[0])
+    raise ModelError(f"unsupported support geom type {t} for {model.geom(geom_id).name}")
+
+
+def _jadr(model: mujoco.MjModel, name: str) -> int:
+    return int(model.joint(name).qposadr[0])
+
+
+def _stance_qpos(
+    model: mujoco.MjModel,
+    stance: tuple[str, ...],
+    swing: tuple[str, ...],
+    support_height: float,
+    support_geom: int,
+) -> np.ndarray:
+    """Compute the initial configuration, stance sole(s) touching the support top (no penetration yet)."""
+    data = mujoco.MjData(model)
+    key = model.key(rb.STAND_KEY).id
+    qpos = model.key_qpos[key].copy()
+
+    def kin(q: np.ndarray) -> None:
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+
+    if swing:
+        (st,), (sw,) = stance, swing
+        stand_sole = None
+        kin(qpos)
+        stand_sole = data.site(rb.sole_site(st)).xpos.copy()
+        qpos = _lift_swing_leg(model, data, qpos, st, sw)
+
+        # Lean both legs (pelvis upright, soles flat) until the CoM is above the stance sole centre.
+        def lean(q: np.ndarray, roll: float, pitch: float) -> np.ndarray:
+            q = q.copy()
+            for side in rb.SIDES:
+                q[_jadr(model, f"{side}_hip_roll")] += roll
+                q[_jadr(model, f"{side}_ankle_roll")] -= roll
+                q[_jadr(model, f"{side}_hip_pitch")] += pitch
+                q[_jadr(model, f"{side}_ankle_pitch")] -= pitch
+            return q
+
+        def com_error(q: np.ndarray) -> np.ndarray:
+            kin(q)
+            return data.subtree_com[1][:2] - data.site(rb.sole_site(st)).xpos[:2]
+
+        x = np.zeros(2)
+        for _ in range(20):
+            err = com_error(lean(qpos, *x))
+            if np.linalg.norm(err) < 1e-10:
+                break
+            J = np.empty((2, 2))
+            for k in range(2):
+                dx = np.zeros(2)
+                dx[k] = 1e-6
+                J[:, k] = (com_error(lean(qpos, *(x + dx))) - err) / 1e-6
+            x -= np.linalg.solve(J, err)
+        else:
+            raise ModelError(
+                f"could not put the CoM above the {st} sole (residual {np.linalg.norm(err):.2e} m)"
+            )
+        qpos = lean(qpos, *x)
+        if support_geom == model.geom(TERRAIN_PREFIX + "floor").id:
+            target_xy = stand_sole[:2]
+        else:
+            target_xy = model.geom_pos[support_geom][:2].copy()
+    else:
+        kin(qpos)
+        target_xy = np.mean([data.site(rb.sole_site(s)).xpos[:2] for s in stance], axis=0)
+
+    kin(qpos)
+    sole = np.mean([data.site(rb.sole_site(s)).xpos for s in stance], axis=0)
+    qpos[0:2] += target_xy - sole[:2]
+    qpos[2] += support_height - sole[2]
+    return qpos
+
+
+def _lift_swing_leg(
+    model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, st: str, sw: str
+) -> np.ndarray:
+    """Bend the swing leg's hip, knee and ankle (foot kept flat) until its sole clears the stance sole."""
+    hip, knee, ankle = (_jadr(model, f"{sw}_{j}") for j in ("hip_pitch", "knee", "ankle_pitch"))
+    base = qpos.copy()
+
+    def rise(extra: float) -> float:
+        q = base.copy()
+        q[hip] -= extra
+        q[knee] += 2.0 * extra
+        q[ankle] -= extra
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        return float(data.site(rb.sole_site(sw)).xpos[2] - data.site(rb.sole_site(st)).xpos[2])
+
+    lo, hi = 0.0, 1.0
+    if rise(hi) < SWING_CLEARANCE_M:
+        raise ModelError("swing leg cannot reach the clearance")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if rise(mid) < SWING_CLEARANCE_M else (lo, mid)
+    q = base.copy()
+    q[hip] -= hi
+    q[knee] += 2.0 * hi
+    q[ankle] -= hi
+    return q
+
+
+def _settle_contact(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower the robot by the static contact penetration; return the qpos and the holding joint torques.
+
+    The soft contact's force at zero velocity grows with penetration. ``mj_inverse`` with qvel = qacc = 0
+    gives the generalized force needed for equilibrium; its vertical base component (no actuator there) must
+    vanish. Bisection on the height offset finds it; the hinge components are the joint torques.
+    """
+    data = mujoco.MjData(model)
+    data.qvel[:] = 0.0
+    data.qacc[:] = 0.0
+
+    def residual(dz: float) -> float:
+        data.qpos[:] = qpos
+        data.qpos[2] -= dz
+        data.qacc[:] = 0.0
+        mujoco.mj_inverse(model, data)
+        return float(data.qfrc_inverse[2])
+
+    lo, hi = 0.0, 0.02
+    if residual(lo) <= 0.0 or residual(hi) >= 0.0:
+        raise ModelError("contact settling failed: no equilibrium penetration within 2 cm")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if residual(mid) > 0.0 else (lo, mid)
+    dz = 0.5 * (lo + hi)
+    residual(dz)
+    out = qpos.copy()
+    out[2] -= dz
+    ctrl = np.zeros(model.nu)
+    for a in range(model.nu):
+        dof = model.jnt_dofadr[model.actuator_trnid[a, 0]]
+        ctrl[a] = data.qfrc_inverse[dof] / model.actuator_gear[a, 0]
+    log.debug("contact penetration %.3f mm, base residual %s", dz * 1e3, data.qfrc_inverse[:6])
+    return out, ctrl
+
+
+def _check_initial_contacts(scene: Scene) -> None:
+    """Raise ModelError if, at the initial state, anything but a stance sole touches the terrain."""
+    data = scene.make_data()
+    soles = {scene.sole_geom_ids[s] for s in scene.stance_sides}
+    terrain = set(scene.terrain_geom_ids)
+    touching = set()
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        robot_geom = g1 if g2 in terrain else g2 if g1 in terrain else None
+        if robot_geom is not None:
+            touching.add(robot_geom)
+    wrong = touching - soles
+    if wrong:
+        names = ", ".join(scene.model.geom(g).name for g in sorted(wrong))
+        raise ModelError(f"initial state of {scene.terrain}/{scene.support}: {names} touch the terrain")
+    missing = soles - touching
+    if missing:
+        names = ", ".join(scene.model.geom(g).name for g in sorted(missing))
+        raise ModelError(f"initial state of {scene.terrain}/{scene.support}: {names} not in contact")
+
+
+def nominal_support_polygon(terrain: str, support: str) -> SupportPolygon:
+    """Support polygon of a scene's initial state: builds the scene, ``mj_forward``, contact geometry."""
+    from surena_sim.contacts import SupportTracker
+
+    scene = build_scene(terrain, support)
+    return SupportTracker(scene).support_polygon(scene.make_data())
