@@ -10,7 +10,7 @@ import platform
 from pathlib import Path
 from typing import Any
 
-from surena_sim.output.atomic import write_text_atomic
+from surena_sim.output.atomic import atomic_write_text
 
 _LOG = logging.getLogger(__name__)
 
@@ -47,5 +47,5 @@ def _main(args: argparse.Namespace) -> int:
     print(text)
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(args.json, text + "\n")
+        atomic_write_text(args.json, text + "\n")
     return 0

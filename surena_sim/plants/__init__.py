@@ -1,0 +1,88 @@
+"""Plants behind one interface (:class:`~surena_sim.plants.base.Plant`), and the factory that builds them.
+
+``mujoco``: the full-body robot in MuJoCo with the whole-body layer (``plants/mujoco.py``).
+``lipm``: the paper's abstract LIPM + flywheel model (``plants/lipm.py``), fed the balance command directly.
+Both are imported on first use, so a missing or broken one only fails the runs that ask for it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+from typing import TYPE_CHECKING
+
+from surena_sim.errors import ModelError, SurenaError
+from surena_sim.state import RobotParams
+
+if TYPE_CHECKING:
+    from surena_sim.plants.base import Plant
+    from surena_sim.scenario import Scenario
+
+_LOG = logging.getLogger(__name__)
+
+__all__ = ["make_plant", "plant_available", "robot_params_for"]
+
+
+def _import(module: str, what: str):
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name == module or (exc.name and module.startswith(exc.name + ".")):
+            raise ModelError(f"{what} is not available: {module} is not installed yet") from exc
+        raise
+
+
+def plant_available(name: str) -> str | None:
+    """``None`` if plant ``name`` can be imported, else why not (for test skips and ``list``)."""
+    module = {"mujoco": "surena_sim.plants.mujoco", "lipm": "surena_sim.plants.lipm"}.get(name)
+    if module is None:
+        return f"unknown plant {name!r}"
+    try:
+        importlib.import_module(module)
+    except Exception as exc:
+        return f"{module}: {type(exc).__name__}: {exc}"
+    return None
+
+
+def robot_params_for(scenario: Scenario) -> RobotParams:
+    """Reduced-model parameters of the robot a scenario runs.
+
+    Measured from ``models/surena3.xml`` (``surena_sim.robot.robot_params``). Only the ``lipm`` plant may fall
+    back to the paper's Table I values when the model cannot be loaded; that is logged as a warning.
+
+    Raises:
+        ModelError: the model cannot be loaded and the plant is ``mujoco``.
+
+    """
+    try:
+        robot = _import("surena_sim.robot", "the robot model")
+        return robot.robot_params()
+    except (SurenaError, ValueError, OSError) as exc:
+        if scenario.sim.plant != "lipm":
+            raise ModelError(f"cannot load the robot model: {exc}") from exc
+        _LOG.warning("robot model unavailable (%s); the lipm plant uses the paper's Table I parameters", exc)
+        return RobotParams.table_i()
+
+
+def make_plant(scenario: Scenario, oracle: bool = False, robot: RobotParams | None = None) -> Plant:
+    """Build the plant ``scenario.sim.plant`` for a scenario.
+
+    Args:
+        scenario: the validated scenario.
+        oracle: pass the true push to the controller in the estimates (an oracle-mode controller).
+        robot: reduced-model parameters (default: :func:`robot_params_for`); used by ``lipm``.
+
+    Raises:
+        ModelError: the plant's module or the model it needs is missing.
+
+    """
+    if scenario.sim.plant == "lipm":
+        lipm = _import("surena_sim.plants.lipm", "the lipm plant")
+        scene = _import("surena_sim.scene", "the scene builder (support polygon of the stance)")
+        params = robot if robot is not None else robot_params_for(scenario)
+        support = scene.nominal_support_polygon(scenario.terrain.kind, scenario.stance.support)
+        return lipm.LipmPlant(scenario, params, support, 1.0 / scenario.sim.control_rate, oracle=oracle)
+    if scenario.sim.plant == "mujoco":
+        mujoco_plant = _import("surena_sim.plants.mujoco", "the mujoco plant")
+        return mujoco_plant.MujocoPlant(scenario, oracle=oracle)
+    raise ModelError(f"sim.plant: unknown plant {scenario.sim.plant!r} (valid: mujoco, lipm)")
