@@ -1,8 +1,10 @@
 """The support polygon of the current contact, from the contact geometry, every tick.
 
-Primary source: MuJoCo's contacts between the soles and the terrain, their positions projected on the
-ground plane, convex hull (:meth:`SupportPolygon.from_points`). Geometric fallback per terrain, used for a
-sole that is in (or within ``FALLBACK_GAP_M`` of) contact but for which MuJoCo reports no contact point:
+Which soles support: those MuJoCo reports in contact with the terrain (or, with no reported contact, a
+stance sole within ``FALLBACK_GAP_M`` of it). What each supporting stance sole contributes is its footprint on
+the terrain, from the geometry, while it is near level (within ``EDGE_TILT_RAD``); a sole rolled onto an
+edge, or a swing sole that touches, contributes its reported contact points. The
+support polygon is the convex hull (:meth:`SupportPolygon.from_points`) on the ground plane:
 
 - floor: the four sole corners projected on the ground;
 - lumber: the strip where the sole's footprint overlaps the beam top (a convex clip, at most the beam's
@@ -28,7 +30,11 @@ if TYPE_CHECKING:
 
 FALLBACK_GAP_M = 0.005  # a sole within this height of the support with no reported contact uses the fallback
 ROCK_CONTACT_RADIUS_M = 0.01  # a stance-sole contact this close to the rock point is the rock's own
-REUSE_TOLERANCE_M = 1e-6  # the previous polygon is returned when no support point moved more than this
+REUSE_TOLERANCE_M = 1e-6
+EDGE_TILT_RAD = 0.02  # a stance sole tilted more than this from level supports on its reported contacts only
+_COS_EDGE_TILT = float(
+    np.cos(EDGE_TILT_RAD)
+)  # the previous polygon is returned when no support point moved more than this
 
 #: Sole corners in the sole geom's frame, as multiples of its half sizes, bottom face (z = -1).
 _CORNERS = np.array([[1.0, 1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, -1.0], [1.0, -1.0, -1.0]])
@@ -136,7 +142,14 @@ class SupportTracker:
                 if len(pts):
                     chunks.append(pts[:, :2])
             elif touching:
-                chunks.append(pts[:, :2])
+                # A stance sole in contact supports with its whole footprint on the terrain (the sole
+                # corners, or the strip on the beam), not only with the points MuJoCo reports this tick:
+                # those collapse to an edge or a corner as soon as the soft contact lets the heel unload,
+                # which would make the support (and a controller's reference at its centre) jump.
+                # Only a sole clearly rolled onto an edge (tilted past EDGE_TILT_RAD) supports on its
+                # reported contacts alone.
+                flat = data.geom_xmat[g][8] >= _COS_EDGE_TILT  # z of the sole axis in the world
+                chunks.append(self._fallback(data, g) if stance and flat else pts[:, :2])
             elif stance and self._sole_gap(data, g) <= FALLBACK_GAP_M:
                 fb = self._fallback(data, g)
                 if len(fb):
