@@ -12,6 +12,7 @@ import logging
 from typing import TYPE_CHECKING
 
 from surena_sim.errors import ModelError, SurenaError
+from surena_sim.output.video import configure_headless_gl
 from surena_sim.state import RobotParams
 
 if TYPE_CHECKING:
@@ -19,6 +20,8 @@ if TYPE_CHECKING:
     from surena_sim.scenario import Scenario
 
 _LOG = logging.getLogger(__name__)
+
+configure_headless_gl()  # the mujoco plant imports mujoco, which fixes its GL backend on import
 
 __all__ = ["make_plant", "plant_available", "robot_params_for"]
 

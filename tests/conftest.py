@@ -1,0 +1,6 @@
+"""Test-session set-up: headless rendering must be chosen before anything imports mujoco."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
