@@ -9,6 +9,15 @@ Lifecycle: the runner builds a controller once per run with ``cls(params, robot)
 mapping from the scenario's ``[controller.params]``, validated by the controller, errors raised as
 :class:`~surena_sim.errors.ControllerError`), calls ``reset(estimate)`` with the first estimate, then
 ``step(estimate)`` every ``1 / rate_hz`` seconds of simulated time; the command is held in between.
+
+Each tick it receives a :class:`~surena_sim.state.StateEstimate` (CoM, capture point, measured CoP and CMP,
+centroidal momentum and its rate, upper-body tilt, foot wrenches, the current support polygon; world frame,
+SI units) and returns a :class:`BalanceCommand` (CoP reference inside the support polygon, flywheel torque
+``[Hdot_x, Hdot_y]``, the implied CMP). ``robot`` (:class:`~surena_sim.state.RobotParams`) carries the
+reduced-model parameters measured from the robot model. ``rate_hz`` is the controller's own rate (the
+runner's control loop runs at ``[sim] control_rate``, 1 kHz by default; a ``rate_hz`` that does not divide it
+is rounded to whole control periods by the runner). A controller that raises in ``step`` ends the run as a
+failure. Only an explicitly labelled oracle mode (``wants_oracle = True``) sees the true push.
 """
 
 from __future__ import annotations
@@ -42,6 +51,7 @@ class BalanceCommand:
             ``(2,)`` in [N m]. The CMP follows as ``cmp = cop + [Hdot_y, -Hdot_x] / Fz``.
         cmp_ref_in_world: the CMP the command implies (or the controller predicts), shape ``(2,)`` in [m].
         diagnostics: scalar diagnostics (solve time in [us], iterations, slack used, ...).
+
     """
 
     cop_ref_in_world: np.ndarray
@@ -50,7 +60,9 @@ class BalanceCommand:
     diagnostics: Mapping[str, float] = field(default_factory=dict)
 
 
-def cmp_from_cop_and_torque(cop_in_world: np.ndarray, flywheel_torque: np.ndarray, normal_force_N: float) -> np.ndarray:
+def cmp_from_cop_and_torque(
+    cop_in_world: np.ndarray, flywheel_torque: np.ndarray, normal_force_N: float
+) -> np.ndarray:
     """CMP from the CoP and the flywheel torque: ``cmp_x = p_x + Hdot_y / Fz``, ``cmp_y = p_y - Hdot_x / Fz``.
 
     Args:
@@ -60,6 +72,7 @@ def cmp_from_cop_and_torque(cop_in_world: np.ndarray, flywheel_torque: np.ndarra
 
     Returns:
         CMP, shape ``(2,)`` in [m].
+
     """
     fz = max(float(normal_force_N), 1e-6)
     return np.array([cop_in_world[0] + flywheel_torque[1] / fz, cop_in_world[1] - flywheel_torque[0] / fz])
@@ -73,6 +86,7 @@ class Controller(Protocol):
         rate_hz: how often ``step`` wants to be called, in [Hz].
         wants_oracle: if true, estimates passed to ``step`` carry the true push (an oracle mode, to be
             labelled as such in its name or params); false for every honest controller.
+
     """
 
     rate_hz: float
@@ -104,7 +118,7 @@ class BalanceController:
         """Default: nothing to reset."""
 
     def step(self, estimate: StateEstimate) -> BalanceCommand:
-        """Subclasses return the command for this tick."""
+        """Return the command for this tick (subclasses implement it)."""
         raise NotImplementedError
 
 
@@ -118,7 +132,9 @@ def validate_params(params_type: type, params: Mapping[str, Any], owner: str) ->
     names = [f.name for f in dataclasses.fields(params_type)]
     unknown = sorted(set(params) - set(names))
     if unknown:
-        raise ControllerError(f"controller.params.{unknown[0]}: unknown parameter of {owner} (valid: {', '.join(names)})")
+        raise ControllerError(
+            f"controller.params.{unknown[0]}: unknown parameter of {owner} (valid: {', '.join(names)})"
+        )
     values: dict[str, Any] = {}
     for name, value in params.items():
         values[name] = _coerce(hints[name], value, f"controller.params.{name}")
@@ -169,6 +185,7 @@ class RegistryEntry:
         value: the entry point's target, ``module:attr``.
         factory: the loaded class or factory, ``None`` if loading failed.
         error: why loading failed, ``None`` if it did not.
+
     """
 
     name: str
@@ -178,15 +195,17 @@ class RegistryEntry:
 
 
 def discover_controllers() -> dict[str, RegistryEntry]:
-    """All controllers registered under ``surena_sim.controllers``, loaded; failures are kept with their error."""
+    """Load every controller registered under ``surena_sim.controllers``; failures keep their error."""
     entries: dict[str, RegistryEntry] = {}
     for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
         if ep.name in entries:
             continue
         try:
             factory = ep.load()
-        except Exception as exc:  # noqa: BLE001 - a broken plugin must not break the others
-            entries[ep.name] = RegistryEntry(ep.name, ep.value, None, f"failed to import: {type(exc).__name__}: {exc}")
+        except Exception as exc:
+            entries[ep.name] = RegistryEntry(
+                ep.name, ep.value, None, f"failed to import: {type(exc).__name__}: {exc}"
+            )
             continue
         problem = _interface_problem(factory)
         entries[ep.name] = RegistryEntry(ep.name, ep.value, None if problem else factory, problem)
@@ -214,25 +233,32 @@ def build_controller(name: str, params: Mapping[str, Any] | None, robot: RobotPa
     Raises:
         ControllerError: unknown name (the message lists the available ones), a plugin that failed to
             load, a constructor that raised, or an object that does not fit :class:`Controller`.
+
     """
     entries = discover_controllers()
     entry = entries.get(name)
     if entry is None:
-        raise ControllerError(f"controller.name: unknown controller {name!r} (available: {', '.join(available_controllers())})")
+        raise ControllerError(
+            f"controller.name: unknown controller {name!r} (available: {', '.join(available_controllers())})"
+        )
     if entry.error is not None:
         raise ControllerError(f"controller {name!r} ({entry.value}) {entry.error}")
     try:
         controller = entry.factory(dict(params or {}), robot)
     except ControllerError:
         raise
-    except Exception as exc:  # noqa: BLE001 - report a plugin's failure with its name
-        raise ControllerError(f"controller {name!r} raised in its constructor: {type(exc).__name__}: {exc}") from exc
+    except Exception as exc:
+        raise ControllerError(
+            f"controller {name!r} raised in its constructor: {type(exc).__name__}: {exc}"
+        ) from exc
     for attr in ("reset", "step"):
         if not callable(getattr(controller, attr, None)):
             raise ControllerError(f"controller {name!r} does not fit the interface: no {attr}()")
     rate = getattr(controller, "rate_hz", None)
     if not isinstance(rate, int | float) or not math.isfinite(rate) or rate <= 0:
-        raise ControllerError(f"controller {name!r} does not fit the interface: rate_hz must be > 0, got {rate!r}")
+        raise ControllerError(
+            f"controller {name!r} does not fit the interface: rate_hz must be > 0, got {rate!r}"
+        )
     if not hasattr(controller, "wants_oracle"):
         controller.wants_oracle = False
     return controller

@@ -75,7 +75,9 @@ class SupportPolygon:
         """Axis-aligned rectangle of ``length_m`` along x and ``width_m`` along y."""
         cx, cy = float(center_in_world[0]), float(center_in_world[1])
         hx, hy = 0.5 * length_m, 0.5 * width_m
-        return cls.from_points(np.array([[cx - hx, cy - hy], [cx + hx, cy - hy], [cx + hx, cy + hy], [cx - hx, cy + hy]]))
+        return cls.from_points(
+            np.array([[cx - hx, cy - hy], [cx + hx, cy - hy], [cx + hx, cy + hy], [cx - hx, cy + hy]])
+        )
 
     @property
     def kind(self) -> str:
@@ -143,7 +145,9 @@ class SupportPolygon:
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         return normals, np.einsum("ij,ij->i", normals, v)
 
-    def margin_along(self, direction_in_world: np.ndarray, from_point_in_world: np.ndarray | None = None) -> float:
+    def margin_along(
+        self, direction_in_world: np.ndarray, from_point_in_world: np.ndarray | None = None
+    ) -> float:
         """Distance from a point (default the centre) to the boundary along a unit direction, in [m]."""
         d = np.asarray(direction_in_world, dtype=float)[:2]
         d = d / max(np.linalg.norm(d), 1e-12)

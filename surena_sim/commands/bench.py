@@ -32,7 +32,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run_benchmarks(names: list[str] | None = None) -> dict[str, Any]:
     """Run the named benchmarks (all by default) and return their results keyed by name."""
-    results: dict[str, Any] = {"machine": {"python": platform.python_version(), "processor": platform.machine()}}
+    results: dict[str, Any] = {
+        "machine": {"python": platform.python_version(), "processor": platform.machine()}
+    }
     for name in names or sorted(BENCHMARKS):
         module_name, func_name = BENCHMARKS[name]
         func = getattr(importlib.import_module(module_name), func_name)
