@@ -1,0 +1,427 @@
+"""``cp_mpc``: the paper's capture-point MPC (ankle + hip strategies) on the LIPM + flywheel model.
+
+Per horizontal axis (the axes decouple) a condensed QP over the horizon (``model.py``, ``qp.py``) plans
+the CoP rate and the flywheel-torque rate; its first step is applied and it is re-solved every
+``resolve_period`` seconds (receding horizon) on a persistent, warm-started ProxQP workspace per axis.
+
+Axis pairing: the sagittal (x) CP is moved by ``Hdot_y`` (``cmp_x = p_x + Hdot_y / Fz``), the lateral (y) CP
+by ``Hdot_x`` with ``cmp_y = p_y - Hdot_x / Fz``. The x-axis model's torque state is ``Hdot_y``, its flywheel
+states the momentum about y and the pitch; the y-axis model's torque state is ``-Hdot_x``, its flywheel
+states ``-H_x`` and ``-roll``. Per-axis parameters are tuples ``(x axis, y axis)`` of the CP axis.
+
+Formulations:
+
+- default (``paper = false``): the flywheel momentum and angle are states, ``|theta| <= flywheel_angle_limit``
+  over the horizon and a cost pulls them back to zero, so the plan itself brings the torso upright after a
+  hip-strategy recovery; a fine first step growing geometrically over the horizon (``first_step``); the
+  terminal condition asks the plan to end at rest (``"capturable"``, see ``qp.py``); the estimated push
+  decays over the horizon with time constant ``push_decay``; an extra re-solve is triggered when the push
+  estimate changes by more than ``push_resolve_threshold``; a small CoP-centring weight ``w_cop`` makes the
+  plan unique (the Table I cost leaves the CoP path almost free). On the lipm plant it recovers 0.05 s
+  point-contact pushes up to ~0.945 of the analytic bound (+x and +y; the paper's terminal equalities with
+  0.05 s steps and the push over one step: ~0.81-0.83).
+- ``paper = true``: the paper's formulation: no flywheel states or angle limits, uniform steps of ``step``
+  (0.05 s), terminal equalities ``xi_N = c_N = p_N = xi_ref``, ``Hdot_N = 0`` (softened only by heavily
+  weighted slacks, to stay solvable), the push held over the first step only (the paper's ``mu``), no
+  event-triggered re-solve. The torque bound is kept (NOTES erratum 4).
+
+Push: ``oracle = false`` (default) estimates it from momentum balance (``surena_sim.disturbance``);
+``oracle = true`` reads the true push (for comparison only; the runner then fills it). How the estimate is
+carried over the horizon (NOTES erratum 8): a push is not known to persist, so by default the current
+estimate decays as ``exp(-t / push_decay)`` (``push_model = "decay"``, 0.05 s: one typical push duration
+of impulse is expected); ``"first_step"`` holds it over the first step only (the paper), ``"hold"`` over
+the whole horizon (pessimistic). Re-solving every 10 ms corrects the guess as the estimate changes.
+
+Every solve's status is checked: a failed warm ProxQP solve falls back to a cold solve (daqp when installed,
+else ProxQP from scratch), then to following the last plan; the counts and the slack used are in the
+diagnostics (``solve_us``, ``iterations``, ``slack``, ``angle_slack_rad``, ``slack_used``, ``status``: 0 warm,
+1 cold fallback, 2 failed).
+
+Between solves the command follows the plan: CoP and torque are interpolated along the planned
+piecewise-linear trajectories, at the middle of the period the command will be held (``rate_hz`` may exceed
+the re-solve rate; the default 1 kHz matches the control loop).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from surena_controllers.cp_mpc.model import (
+    PUSH_MODELS,
+    AxisModel,
+    Prediction,
+    build_prediction,
+    horizon_steps,
+)
+from surena_controllers.cp_mpc.qp import (
+    TERMINALS,
+    AxisLimits,
+    AxisPlan,
+    AxisQp,
+    AxisWeights,
+    ProxQpWorkspace,
+    QpData,
+)
+
+from surena_sim.controller import BalanceCommand, BalanceController
+from surena_sim.disturbance import PushEstimator
+from surena_sim.state import RobotParams, StateEstimate
+
+_LOG = logging.getLogger(__name__)
+
+AXES = ("x", "y")
+SLACK_REPORT_THRESHOLD = 1e-3
+
+
+@dataclass(frozen=True)
+class CpMpcParams:
+    """Parameters of ``cp_mpc`` (scenario ``[controller.params]``); tuples are ``(x axis, y axis)`` of the CP.
+
+    Attributes:
+        paper: use the paper's exact formulation (see the module docstring); overrides ``first_step``,
+            ``terminal``, ``push_model``, ``resolve_on_push`` and drops the flywheel states.
+        oracle: read the true push instead of estimating it (comparison only).
+        rate_hz: how often ``step`` wants to be called, in [Hz].
+        resolve_period: time between QP solves, in [s].
+        step: nominal step ``T``, in [s]; ``N = round(horizon / step)``.
+        horizon: prediction horizon, in [s].
+        first_step: first step of the geometrically growing steps, in [s] (``= step`` for uniform steps).
+        torque_limit: ``|Hdot|`` bound per axis, in [N m] (0 disables the hip strategy).
+        flywheel_angle_limit: ``|theta|`` bound, in [rad] (default formulation only).
+        flywheel_angle_margin: the plan keeps ``|theta| <= flywheel_angle_limit - margin`` at its knots, in
+            [rad] (the angle between knots and the push estimate's lag overshoot slightly).
+        flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
+            2 halves them; the smooth angle between bounded knots stays within the margin).
+        w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2].
+        w_torque_rate: ``Hddot`` weight ``alpha_2 / alpha_6`` (3 sagittal, 1 lateral).
+        w_cop_rate: ``pdot`` weight ``alpha_3 / alpha_7``.
+        w_torque: ``Hdot`` weight ``alpha_4 / alpha_8``.
+        w_cop: CoP offset from the support centre, in [1/m^2] (not in the paper, 0 in paper mode): with the
+            Table I weights the CoP path is almost free (``alpha_3 = 1e-6``), the condensed Hessian nearly
+            singular and two solvers return CoP plans centimetres apart; this small weight (the CP's) makes
+            the plan unique and ProxQP's warm starts fast.
+        w_flywheel_angle: flywheel-angle weight, in [1/rad^2] (default formulation only).
+        w_flywheel_momentum: flywheel-momentum weight, in [1/(N m s)^2] (default formulation only).
+        w_terminal: weight of the terminal-condition slacks.
+        w_angle_slack: weight of the flywheel-angle slack.
+        terminal: ``"capturable"`` or ``"paper"`` (see ``qp.py``).
+        push_model: ``"decay"``, ``"first_step"`` or ``"hold"``.
+        push_decay: time constant of the ``"decay"`` push model, in [s].
+        push_filter: low-pass time constant of the push estimator, in [s].
+        resolve_on_push: re-solve at once when the push estimate changes by more than
+            ``push_resolve_threshold`` [N] since the last solve.
+        push_resolve_threshold: see ``resolve_on_push``, in [N].
+        eps_abs: ProxQP absolute tolerance (scaled problem).
+        max_iter: ProxQP iteration limit per solve.
+
+    """
+
+    paper: bool = False
+    oracle: bool = False
+    rate_hz: float = 1000.0
+    resolve_period: float = 0.01
+    step: float = 0.05
+    horizon: float = 1.5
+    first_step: float = 0.01
+    torque_limit: float = 190.0
+    flywheel_angle_limit: float = 1.5
+    flywheel_angle_margin: float = 0.02
+    flywheel_angle_stride: int = 2
+    w_cp: tuple[float, float] = (1.0, 1.0)
+    w_torque_rate: tuple[float, float] = (3.0, 1.0)
+    w_cop_rate: tuple[float, float] = (1e-6, 1e-6)
+    w_torque: tuple[float, float] = (1e-3, 1e-3)
+    w_cop: tuple[float, float] = (1.0, 1.0)
+    w_flywheel_angle: tuple[float, float] = (3e5, 1e5)
+    w_flywheel_momentum: tuple[float, float] = (300.0, 100.0)
+    w_terminal: float = 1e10
+    w_angle_slack: float = 1e10
+    terminal: str = "capturable"
+    push_model: str = "decay"
+    push_decay: float = 0.05
+    push_filter: float = 0.002
+    resolve_on_push: bool = True
+    push_resolve_threshold: float = 20.0
+    eps_abs: float = 1e-7
+    max_iter: int = 30
+
+    def __post_init__(self) -> None:
+        positive = ("rate_hz", "resolve_period", "step", "horizon", "first_step", "flywheel_angle_limit")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.torque_limit < 0:
+            raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
+        if not 0 <= self.flywheel_angle_margin < self.flywheel_angle_limit:
+            raise ValueError(
+                "flywheel_angle_margin must be in [0, flywheel_angle_limit), "
+                f"got {self.flywheel_angle_margin}"
+            )
+        if self.horizon < self.step:
+            raise ValueError(f"horizon ({self.horizon}) must be >= step ({self.step})")
+        n = round(self.horizon / self.step)
+        if self.first_step > self.horizon / n * (1 + 1e-9):
+            raise ValueError(
+                f"first_step must be <= horizon / N = {self.horizon / n:.4g} s, got {self.first_step}"
+            )
+        for name in (
+            "w_cp",
+            "w_torque_rate",
+            "w_cop_rate",
+            "w_torque",
+            "w_cop",
+            "w_flywheel_angle",
+            "w_flywheel_momentum",
+        ):
+            if min(getattr(self, name)) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if min(self.w_torque_rate) <= 0 or min(self.w_cop_rate) <= 0:
+            raise ValueError("w_torque_rate and w_cop_rate must be > 0 (they keep the QP strictly convex)")
+        if self.w_terminal <= 0 or self.w_angle_slack <= 0:
+            raise ValueError("w_terminal and w_angle_slack must be > 0")
+        if self.terminal not in TERMINALS:
+            raise ValueError(f"terminal must be one of {', '.join(TERMINALS)}, got {self.terminal!r}")
+        if self.push_model not in PUSH_MODELS:
+            raise ValueError(f"push_model must be one of {', '.join(PUSH_MODELS)}, got {self.push_model!r}")
+        if self.push_decay <= 0 or self.push_filter < 0 or self.push_resolve_threshold <= 0:
+            raise ValueError("push_decay and push_resolve_threshold must be > 0, push_filter >= 0")
+        if self.flywheel_angle_stride < 1:
+            raise ValueError(f"flywheel_angle_stride must be >= 1, got {self.flywheel_angle_stride}")
+        if self.eps_abs <= 0 or self.max_iter < 1:
+            raise ValueError("eps_abs must be > 0 and max_iter >= 1")
+
+    @property
+    def n_steps(self) -> int:
+        """Horizon length in steps."""
+        return round(self.horizon / self.step)
+
+    def steps_s(self) -> np.ndarray:
+        """Step lengths of the horizon, shape ``(N,)`` in [s]."""
+        first = self.step if self.paper else self.first_step
+        return horizon_steps(self.horizon, self.n_steps, min(first, self.horizon / self.n_steps))
+
+
+@dataclass
+class _AxisSolver:
+    """Everything of one axis: model, condensed QP, workspace, the last plan."""
+
+    index: int
+    model: AxisModel
+    prediction: Prediction
+    qp: AxisQp
+    workspace: ProxQpWorkspace
+    plan: AxisPlan | None = None
+    knots_p: np.ndarray | None = None
+    knots_tau: np.ndarray | None = None
+    last_data: QpData | None = None
+
+
+class CpMpcController(BalanceController):
+    """The capture-point MPC. See the module docstring.
+
+    Args:
+        params: ``[controller.params]`` (validated against :class:`CpMpcParams`).
+        robot: the robot's reduced-model parameters (mass, CoM height, flywheel inertia).
+
+    """
+
+    Params = CpMpcParams
+
+    def __init__(self, params: Mapping[str, Any] | None, robot: RobotParams) -> None:
+        super().__init__(params, robot)
+        p: CpMpcParams = self.params
+        self.rate_hz = p.rate_hz
+        self.wants_oracle = p.oracle
+        self.with_flywheel = not p.paper
+        self.terminal = "paper" if p.paper else p.terminal
+        self.push_model = "first_step" if p.paper else p.push_model
+        self.resolve_on_push = p.resolve_on_push and not p.paper
+        self.steps_s = p.steps_s()
+        self.knot_times_s = np.concatenate([[0.0], np.cumsum(self.steps_s)])
+        self.normal_force_N = robot.weight_N
+        self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
+        # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
+        inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
+        self.axes: list[_AxisSolver] = []
+        for i in range(2):
+            model = AxisModel(
+                omega_radps=robot.omega_radps,
+                mass_kg=robot.mass_kg,
+                gravity_mps2=robot.gravity_mps2,
+                inertia_kgm2=float(inertia[i]),
+                with_flywheel=self.with_flywheel,
+                push_model=self.push_model,
+                push_decay_s=p.push_decay,
+            )
+            prediction = build_prediction(model, self.steps_s)
+            weights = AxisWeights(
+                cp=p.w_cp[i],
+                torque_rate=p.w_torque_rate[i],
+                cop_rate=p.w_cop_rate[i],
+                torque=p.w_torque[i],
+                flywheel_angle=p.w_flywheel_angle[i],
+                flywheel_momentum=p.w_flywheel_momentum[i],
+                cop=0.0 if p.paper else p.w_cop[i],
+                terminal=p.w_terminal,
+                angle_slack=p.w_angle_slack,
+            )
+            limits = AxisLimits(
+                torque_Nm=p.torque_limit, angle_rad=p.flywheel_angle_limit - p.flywheel_angle_margin
+            )
+            qp = AxisQp(
+                prediction,
+                weights,
+                limits,
+                self.terminal,
+                reference_step_s=p.step,
+                angle_stride=p.flywheel_angle_stride,
+            )
+            workspace = ProxQpWorkspace(qp.n_z, qp.n_eq, qp.n_in, eps_abs=p.eps_abs, max_iter=p.max_iter)
+            self.axes.append(_AxisSolver(i, model, prediction, qp, workspace))
+        self.record_qps = False
+        self.recorded_qps: list[tuple[int, QpData]] = []
+        self._reset_counters()
+
+    def _reset_counters(self) -> None:
+        self._t_solve = -np.inf
+        self._force_at_solve = np.zeros(3)
+        self._cop = np.zeros(2)
+        self._torque_axis = np.zeros(2)
+        self.n_solves = 0
+        self.n_cold_fallbacks = 0
+        self.n_failures = 0
+        self.n_slack_used = 0
+        self.last_diagnostics: dict[str, float] = {}
+
+    def reset(self, estimate: StateEstimate) -> None:
+        """Start a run: the CoP state at the measured CoP (inside the polygon), no torque, no plan."""
+        self._reset_counters()
+        self.estimator.reset(estimate)
+        self._cop = estimate.support.closest_point(np.asarray(estimate.cop_in_world)[:2])
+        for ax in self.axes:
+            ax.plan = None
+            ax.knots_p = ax.knots_tau = None
+
+    # --- one tick -------------------------------------------------------------------------------------
+
+    def step(self, estimate: StateEstimate) -> BalanceCommand:
+        """Return the command for this tick, re-solving the MPC when due."""
+        p: CpMpcParams = self.params
+        t = float(estimate.time_s)
+        if p.oracle:
+            true_push = estimate.push_force_true_in_world
+            force = np.zeros(3) if true_push is None else np.asarray(true_push, dtype=float)
+        else:
+            force = self.estimator.update(estimate)
+        due = t - self._t_solve >= p.resolve_period - 1e-9
+        if not due and self.resolve_on_push:
+            due = bool(np.max(np.abs(force[:2] - self._force_at_solve[:2])) > p.push_resolve_threshold)
+        diagnostics: dict[str, float] = {}
+        if due:
+            diagnostics = self._solve(estimate, force, t)
+        # the command is held for one call period: use the plan's value at its midpoint (its average)
+        cop, torque_axis = self._follow_plan(t - self._t_solve + 0.5 / self.rate_hz)
+        self._cop, self._torque_axis = cop, torque_axis
+        flywheel_torque = np.array([-torque_axis[1], torque_axis[0]])  # [Hdot_x, Hdot_y]
+        cmp = cop + torque_axis / self.normal_force_N
+        diagnostics["push_estimate_x_N"] = float(force[0])
+        diagnostics["push_estimate_y_N"] = float(force[1])
+        return BalanceCommand(cop, flywheel_torque, cmp, diagnostics)
+
+    def _axis_state(self, estimate: StateEstimate, i: int, force: np.ndarray) -> np.ndarray:
+        """``x0`` of axis ``i`` from the estimate, the commanded CoP and torque (clipped to the limits)."""
+        omega = self.robot.omega_radps
+        c = float(estimate.com_in_world[i])
+        xi = c + float(estimate.com_velocity_in_world[i]) / omega
+        lo, hi = estimate.support.bounds()
+        cop = float(np.clip(self._cop[i], lo[i], hi[i]))
+        lim = self.params.torque_limit
+        tau = float(np.clip(self._torque_axis[i], -lim, lim))
+        x0 = [c, xi, cop, tau, float(force[i])]
+        if self.with_flywheel:
+            momentum = np.asarray(estimate.angular_momentum_about_com_in_world)
+            tilt = np.asarray(estimate.torso_tilt_in_world)
+            if i == 0:
+                x0 += [float(momentum[1]), float(tilt[1])]
+            else:
+                x0 += [-float(momentum[0]), -float(tilt[0])]
+        return np.array(x0)
+
+    def _solve(self, estimate: StateEstimate, force: np.ndarray, t: float) -> dict[str, float]:
+        support = estimate.support
+        lo, hi = support.bounds()
+        ref = support.center_in_world
+        total_us, iters, slack, angle_slack, status = 0.0, 0, 0.0, 0.0, 0
+        for ax in self.axes:
+            i = ax.index
+            x0 = self._axis_state(estimate, i, force)
+            data = ax.qp.build(x0, float(ref[i]), (float(lo[i]), float(hi[i])))
+            if self.record_qps:
+                self.recorded_qps.append((i, data))
+            result = ax.workspace.solve(data)
+            total_us += result.solve_us
+            iters = max(iters, result.iterations)
+            if result.fallback == "cold":
+                self.n_cold_fallbacks += 1
+                status = max(status, 1)
+            if not result.ok:
+                self.n_failures += 1
+                status = 2
+                _LOG.warning(
+                    "cp_mpc: axis %s QP failed (%s) at t = %.3f s; following the last plan",
+                    AXES[i],
+                    result.status,
+                    t,
+                )
+                if ax.plan is None:
+                    ax.knots_p = np.full(len(self.knot_times_s), x0[2])
+                    ax.knots_tau = np.zeros(len(self.knot_times_s))
+                else:  # shift the last plan to the current time
+                    ax.knots_p, ax.knots_tau = self._shifted_knots(ax, t - self._t_solve)
+                continue
+            plan = ax.qp.unscale(result.z, x0)
+            ax.plan = plan
+            ax.knots_p = np.concatenate([[x0[2]], plan.states[:, 2]])
+            ax.knots_tau = np.concatenate([[x0[3]], plan.states[:, 3]])
+            slack = max(slack, float(np.max(np.abs(plan.terminal_slack))))
+            angle_slack = max(angle_slack, plan.angle_slack_rad)
+        self._t_solve = t
+        self._force_at_solve = force.copy()
+        self.n_solves += 1
+        # the terminal conditions are soft (weight w_terminal): residuals below SLACK_REPORT_THRESHOLD (1 mm,
+        # 1 mrad, 1e-3 tau_max) are the penalty's trade-off, not a plan that gave up
+        slack_used = slack > SLACK_REPORT_THRESHOLD or angle_slack > SLACK_REPORT_THRESHOLD
+        self.n_slack_used += int(slack_used)
+        diag = {
+            "solve_us": total_us,
+            "iterations": float(iters),
+            "slack": slack,
+            "angle_slack_rad": angle_slack,
+            "slack_used": float(slack_used),
+            "status": float(status),
+            "cold_fallbacks": float(self.n_cold_fallbacks),
+            "failures": float(self.n_failures),
+        }
+        self.last_diagnostics = diag
+        return dict(diag)
+
+    def _shifted_knots(self, ax: _AxisSolver, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        times = self.knot_times_s + dt
+        p = np.interp(times, self.knot_times_s, ax.knots_p)
+        tau = np.interp(times, self.knot_times_s, ax.knots_tau)
+        return p, tau
+
+    def _follow_plan(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """CoP and per-axis torque of the current plans ``dt`` seconds after their solve."""
+        cop, tau = np.zeros(2), np.zeros(2)
+        for ax in self.axes:
+            if ax.knots_p is None:
+                cop[ax.index], tau[ax.index] = self._cop[ax.index], 0.0
+                continue
+            cop[ax.index] = np.interp(dt, self.knot_times_s, ax.knots_p)
+            tau[ax.index] = np.interp(dt, self.knot_times_s, ax.knots_tau)
+        return cop, tau

@@ -1,0 +1,194 @@
+"""The analytic capturability bound of the LIPM + flywheel (Pratt et al. 2006), for the stress test.
+
+One axis. With the CMP ``cmp = p + tau / (m g)`` the capture point obeys ``xidot = omega (xi - cmp) + F /
+(m omega)``; it stays bounded iff ``xi(0) + int_0^inf e^{-omega t} F(t) / (m omega) dt =
+int_0^inf omega e^{-omega t} cmp(t) dt``. Starting balanced (``xi(0)`` at the reference), a rectangular push
+``F`` for ``dt`` asks the CMP's exponentially weighted average to move by
+
+    s = F (1 - exp(-omega dt)) / (m omega^2).
+
+The CoP can contribute any point of the support polygon (hold it there); the flywheel, with
+``|tau| <= tau_max`` and ``|theta| <= theta_max``, at most (bang-bang ``+tau_max`` for ``t1``, ``-tau_max``
+for ``t1``, ending at rest at ``theta_max``, ``t1 = sqrt(theta_max I / tau_max)``)
+
+    d_fw = (tau_max / (m g)) (1 - exp(-omega t1))^2.
+
+So the push is recoverable iff ``s <= d + d_fw`` (``d`` the CoP margin from the reference in the push
+direction): ``F_max = m omega^2 (d + d_fw) / (1 - exp(-omega dt))`` (NOTES section 2). Table I (m 98 kg,
+z 0.75 m, tau 190 N m, I 8 + 3 kg m^2, theta 1.5 rad): d_fw = 0.085 m; dt = 0.05 s: point contact 660 N;
+a foot along x (d = 0.125 m) 970 N with the ankle only, 1630 N with the hip.
+
+Oblique directions (the combination used here). The axes decouple: the x-axis CP is moved by the torque
+about y (inertia ``I_y``), the y-axis CP by the torque about x (``I_x``), each bounded on its own (the
+torque and the upper-body angle are bounded per axis: a box, not a disc). The set of CMP averages reachable
+is therefore the Minkowski sum ``K = (P - xi_ref) + [-d_fw_x, d_fw_x] x [-d_fw_y, d_fw_y]`` of the support
+polygon (relative to its centre) and the flywheel box, and a push along the unit vector ``u`` is recoverable
+iff ``s u`` lies in ``K``: the margin along ``u`` is the *ray distance* from the centre to the boundary of
+``K``. For an axis-aligned direction and a polygon symmetric about its centre this is exactly the 1-D
+``d + d_fw``; in general it is at most ``SupportPolygon.margin_along`` plus the flywheel box's support
+value (the support function bounds the ray distance from above). The bound is ideal (instant CoP motion,
+bang-bang torque from the push's start, known push): no controller can exceed it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from surena_sim.state import RobotParams
+from surena_sim.support import SupportPolygon, convex_hull
+
+
+def flywheel_cp_margin(
+    torque_limit_Nm: float,
+    angle_limit_rad: float,
+    inertia_kgm2: float,
+    mass_kg: float,
+    gravity_mps2: float,
+    omega_radps: float,
+) -> float:
+    """Flywheel CP margin ``d_fw = (tau / (m g)) (1 - exp(-omega t1))^2``, ``t1 = sqrt(theta I / tau)`` [m].
+
+    Zero when the torque, the angle limit or the inertia is zero (no hip strategy).
+    """
+    if torque_limit_Nm <= 0 or angle_limit_rad <= 0 or inertia_kgm2 <= 0:
+        return 0.0
+    t1 = math.sqrt(angle_limit_rad * inertia_kgm2 / torque_limit_Nm)
+    return torque_limit_Nm / (mass_kg * gravity_mps2) * (1.0 - math.exp(-omega_radps * t1)) ** 2
+
+
+def max_force_1d(margin_m: float, push_duration_s: float, mass_kg: float, omega_radps: float) -> float:
+    """Largest rectangular push force for a total CMP margin ``margin_m`` [m] (``d + d_fw``), in [N]."""
+    if push_duration_s <= 0:
+        raise ValueError(f"push duration must be > 0, got {push_duration_s}")
+    return mass_kg * omega_radps**2 * margin_m / (1.0 - math.exp(-omega_radps * push_duration_s))
+
+
+def ray_distance(vertices: np.ndarray, direction: np.ndarray) -> float:
+    """Distance from the origin to the boundary of a convex polygon along a unit direction, in [m].
+
+    Args:
+        vertices: the polygon (any order: its hull is taken), shape ``(K, 2)``; a point or a segment allowed.
+        direction: unit vector, shape ``(2,)``.
+
+    Returns:
+        ``max {r >= 0 : r u in hull}``; 0 if the origin is outside the hull.
+
+    """
+    u = np.asarray(direction, dtype=float)
+    u = u / max(np.linalg.norm(u), 1e-12)
+    hull = convex_hull(np.asarray(vertices, dtype=float).reshape(-1, 2))
+    if len(hull) == 1:
+        return 0.0
+    if len(hull) == 2:
+        a, b = hull
+        ab = b - a
+        cross = ab[0] * u[1] - ab[1] * u[0]
+        if abs(cross) > 1e-12 * max(np.linalg.norm(ab), 1e-12):
+            return 0.0  # the ray leaves a segment at once, unless it runs along it
+        r = [float(v @ u) for v in hull if abs(v[0] * u[1] - v[1] * u[0]) < 1e-12]
+        return max([0.0, *r]) if len(r) == 2 else 0.0
+    best = math.inf
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
+        n = np.array([b[1] - a[1], a[0] - b[0]])  # outward normal of a counter-clockwise edge
+        offset = float(n @ a)
+        if offset < -1e-12:
+            return 0.0  # origin outside
+        nu = float(n @ u)
+        if nu > 1e-15:
+            best = min(best, offset / nu)
+    return 0.0 if not math.isfinite(best) else best
+
+
+@dataclass(frozen=True)
+class CapturabilityBound:
+    """The bound for one push direction, with every parameter it used (for ``stress.json``).
+
+    Attributes:
+        angle_deg: push direction in the horizontal plane (0 = +x, 90 = +y), in [deg].
+        push_duration_s: rectangular push duration, in [s].
+        mass_kg, com_height_m, gravity_mps2, omega_radps: the LIPM.
+        torque_limit_Nm: flywheel torque bound per axis, in [N m].
+        angle_limit_rad: flywheel angle bound, in [rad].
+        inertia_kgm2: flywheel inertia about x and y, ``(I_x, I_y)`` in [kg m^2].
+        flywheel_margin_m: ``(d_fw_x, d_fw_y)``: CP margins of the flywheel along x (from ``I_y``) and y
+            (from ``I_x``), in [m].
+        support_margin_m: ray distance from the polygon centre to its boundary along the direction, in [m].
+        total_margin_m: ray distance to the boundary of polygon + flywheel box, in [m].
+        max_force_N: the largest recoverable force, in [N].
+        max_impulse_Ns: ``max_force_N * push_duration_s``, in [N s].
+
+    """
+
+    angle_deg: float
+    push_duration_s: float
+    mass_kg: float
+    com_height_m: float
+    gravity_mps2: float
+    omega_radps: float
+    torque_limit_Nm: float  # noqa: N815 - unit suffix
+    angle_limit_rad: float
+    inertia_kgm2: tuple[float, float]
+    flywheel_margin_m: tuple[float, float]
+    support_margin_m: float
+    total_margin_m: float
+    max_force_N: float  # noqa: N815 - unit suffix
+    max_impulse_Ns: float  # noqa: N815 - unit suffix
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON dict of every field."""
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+
+
+def capturability_bound(
+    robot: RobotParams,
+    support: SupportPolygon,
+    angle_deg: float,
+    push_duration_s: float,
+    torque_limit_Nm: float | None = None,
+    angle_limit_rad: float | None = None,
+) -> CapturabilityBound:
+    """Return the bound for a push along ``angle_deg`` lasting ``push_duration_s`` (see the module doc).
+
+    Args:
+        robot: mass, CoM height, flywheel inertia ``(I_x, I_y)``, default torque and angle limits.
+        support: the support polygon; the CP reference is its centre.
+        angle_deg: push direction, in [deg] (0 = +x, 90 = +y).
+        push_duration_s: push duration, in [s] (> 0).
+        torque_limit_Nm: overrides ``robot.torque_limit_Nm`` (0: the ankle strategy alone).
+        angle_limit_rad: overrides ``robot.flywheel_angle_limit_rad``.
+
+    """
+    tau = robot.torque_limit_Nm if torque_limit_Nm is None else float(torque_limit_Nm)
+    theta = robot.flywheel_angle_limit_rad if angle_limit_rad is None else float(angle_limit_rad)
+    w, m, g = robot.omega_radps, robot.mass_kg, robot.gravity_mps2
+    ix, iy = (float(v) for v in robot.flywheel_inertia_kgm2)
+    dfw_x = flywheel_cp_margin(tau, theta, iy, m, g, w)
+    dfw_y = flywheel_cp_margin(tau, theta, ix, m, g, w)
+    a = math.radians(angle_deg)
+    u = np.array([math.cos(a), math.sin(a)])
+    rel = support.vertices_in_world - support.center_in_world
+    box = np.array([[dfw_x, dfw_y], [-dfw_x, dfw_y], [-dfw_x, -dfw_y], [dfw_x, -dfw_y]])
+    minkowski = (rel[:, None, :] + box[None, :, :]).reshape(-1, 2)
+    d_support = ray_distance(rel, u)
+    d_total = ray_distance(minkowski, u)
+    force = max_force_1d(d_total, push_duration_s, m, w)
+    return CapturabilityBound(
+        angle_deg=float(angle_deg),
+        push_duration_s=float(push_duration_s),
+        mass_kg=m,
+        com_height_m=robot.com_height_m,
+        gravity_mps2=g,
+        omega_radps=w,
+        torque_limit_Nm=tau,
+        angle_limit_rad=theta,
+        inertia_kgm2=(ix, iy),
+        flywheel_margin_m=(dfw_x, dfw_y),
+        support_margin_m=d_support,
+        total_margin_m=d_total,
+        max_force_N=force,
+        max_impulse_Ns=force * push_duration_s,
+    )

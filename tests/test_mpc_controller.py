@@ -1,0 +1,128 @@
+"""cp_mpc as a controller: parameters, registry, axis pairing, diagnostics, the infeasible case."""
+
+import numpy as np
+import pytest
+from surena_controllers.cp_mpc import CpMpcController
+
+from surena_sim.controller import BalanceController, build_controller
+from surena_sim.errors import ControllerError
+from surena_sim.state import RobotParams, StateEstimate
+from surena_sim.support import SupportPolygon
+
+ROBOT = RobotParams.table_i()
+ROCK = SupportPolygon.from_points(np.array([[0.0, -0.1]]))
+
+
+def estimate(t=0.0, com=(0.0, -0.1), vel=(0.0, 0.0), support=ROCK, push=None):
+    m, w = ROBOT.mass_kg, ROBOT.omega_radps
+    com, vel = np.asarray(com, float), np.asarray(vel, float)
+    return StateEstimate(
+        time_s=t,
+        com_in_world=np.array([*com, 0.75]),
+        com_velocity_in_world=np.array([*vel, 0.0]),
+        linear_momentum_in_world=np.array([*(m * vel), 0.0]),
+        angular_momentum_about_com_in_world=np.zeros(3),
+        angular_momentum_rate_about_com_in_world=np.zeros(3),
+        capture_point_in_world=com + vel / w,
+        cop_in_world=support.center_in_world.copy(),
+        cmp_in_world=support.center_in_world.copy(),
+        ground_reaction_force_in_world=np.array([0.0, 0.0, m * 9.81]),
+        support=support,
+        omega_radps=w,
+        push_force_true_in_world=push,
+    )
+
+
+def test_is_a_balance_controller_with_frozen_params():
+    ctl = CpMpcController({}, ROBOT)
+    assert isinstance(ctl, BalanceController)
+    with pytest.raises(AttributeError):
+        ctl.params.step = 0.1
+    assert ctl.params.step == 0.05 and ctl.params.horizon == 1.5 and ctl.params.torque_limit == 190.0
+    assert ctl.params.w_torque_rate == (3.0, 1.0)
+    assert len(ctl.steps_s) == 30 and ctl.steps_s.sum() == pytest.approx(1.5)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"no_such_key": 1.0},
+        {"step": -0.05},
+        {"step": "fast"},
+        {"terminal": "never"},
+        {"push_model": "guess"},
+        {"w_cp": [1.0]},
+        {"first_step": 0.2},
+        {"torque_limit": -1.0},
+        {"oracle": 1},
+    ],
+)
+def test_bad_params_raise_controller_error(params):
+    with pytest.raises(ControllerError):
+        CpMpcController(params, ROBOT)
+
+
+def test_registered_entry_point_builds():
+    ctl = build_controller("cp_mpc", {"torque_limit": 150.0}, ROBOT)
+    assert isinstance(ctl, CpMpcController) and ctl.params.torque_limit == 150.0
+
+
+def test_oracle_param_sets_wants_oracle():
+    assert CpMpcController({"oracle": True}, ROBOT).wants_oracle
+    assert not CpMpcController({}, ROBOT).wants_oracle
+
+
+def test_paper_mode_drops_the_flywheel_states_and_uses_uniform_steps():
+    ctl = CpMpcController({"paper": True}, ROBOT)
+    assert ctl.axes[0].model.n_states == 5 and ctl.terminal == "paper"
+    np.testing.assert_allclose(ctl.steps_s, 0.05)
+
+
+@pytest.mark.parametrize("oracle", [True, False])
+def test_axis_pairing_and_signs(oracle):
+    """A +x push is met by +Hdot_y (CMP ahead of the CoP), a +y push by -Hdot_x (cmp_y = p_y - Hdot_x/Fz)."""
+    for push, check in [
+        ((300.0, 0.0), lambda tq: tq[1] > 0.1 and abs(tq[0]) < 1e-6),
+        ((0.0, 300.0), lambda tq: tq[0] < -0.1 and abs(tq[1]) < 1e-6),
+    ]:
+        ctl = CpMpcController({"oracle": oracle}, ROBOT)
+        ctl.reset(estimate())
+        m, w = ROBOT.mass_kg, ROBOT.omega_radps
+        # a push has acted for 10 ms: the CoM moved a little and gained velocity
+        vel = np.array(push) * 0.01 / m
+        est = estimate(
+            0.01,
+            com=(0.0 + vel[0] * 0.005, -0.1 + vel[1] * 0.005),
+            vel=vel,
+            push=np.array([*push, 0.0]) if oracle else None,
+        )
+        if not oracle:  # the estimator needs the momentum change: step once at t = 0.01 from rest
+            ctl.step(estimate(0.0))
+        cmd = ctl.step(est)
+        assert check(cmd.flywheel_torque_ref), cmd.flywheel_torque_ref
+        expected_cmp = cmd.cop_ref_in_world + np.array(
+            [cmd.flywheel_torque_ref[1], -cmd.flywheel_torque_ref[0]]
+        ) / (m * 9.81)
+        np.testing.assert_allclose(cmd.cmp_ref_in_world, expected_cmp, atol=1e-12)
+        assert w > 0
+
+
+def test_diagnostics_report_solve_time_and_status():
+    ctl = CpMpcController({}, ROBOT)
+    ctl.reset(estimate())
+    cmd = ctl.step(estimate(0.0))
+    for key in ("solve_us", "iterations", "slack", "status"):
+        assert key in cmd.diagnostics
+    assert cmd.diagnostics["solve_us"] > 0 and cmd.diagnostics["status"] == 0.0
+    # between re-solves no solve is reported
+    assert "solve_us" not in ctl.step(estimate(0.001)).diagnostics
+
+
+def test_unsurvivable_state_returns_a_command_and_reports_slack():
+    ctl = CpMpcController({"oracle": True}, ROBOT)
+    ctl.reset(estimate())
+    cmd = ctl.step(estimate(0.0, com=(0.1, -0.1), vel=(1.5, 0.0), push=np.array([2000.0, 0.0, 0.0])))
+    assert np.all(np.isfinite(cmd.cop_ref_in_world)) and np.all(np.isfinite(cmd.flywheel_torque_ref))
+    assert cmd.diagnostics["slack_used"] == 1.0
+    assert max(cmd.diagnostics["slack"], cmd.diagnostics["angle_slack_rad"]) > 1e-3
+    assert abs(cmd.flywheel_torque_ref[1]) <= 190.0 + 1e-6

@@ -1,0 +1,169 @@
+"""The MPC's QP: ProxQP's solutions checked by KKT residuals and against a second solver (daqp)."""
+
+from ctypes import c_int
+
+import numpy as np
+import pytest
+from surena_controllers.cp_mpc import CpMpcController
+from surena_controllers.cp_mpc.qp import INF, ProxQpWorkspace, QpData
+
+from surena_sim.state import RobotParams
+
+daqp = pytest.importorskip("daqp")
+
+ROBOT = RobotParams.table_i()
+
+
+def kkt_residuals(d: QpData, x, y, z_in, z_box):
+    """Stationarity, primal infeasibility and complementarity (ProxQP's sign convention: z > 0 upper)."""
+    stat = d.H @ x + d.g + d.A.T @ y + d.C.T @ z_in + z_box
+    cx = d.C @ x
+    prim = max(
+        float(np.max(np.abs(d.A @ x - d.b), initial=0.0)),
+        float(np.max(np.maximum(d.l - cx, 0.0), initial=0.0)),
+        float(np.max(np.maximum(cx - d.u, 0.0), initial=0.0)),
+        float(np.max(np.maximum(d.l_box - x, 0.0))),
+        float(np.max(np.maximum(x - d.u_box, 0.0))),
+    )
+
+    def compl(z, v, lo, hi):
+        # a multiplier on a side without a bound is itself the violation (its gap is infinite)
+        gap_hi = np.where(hi < INF, hi - v, 1.0 / max(1e-300, 1e-12))
+        gap_lo = np.where(lo > -INF, v - lo, 1.0 / max(1e-300, 1e-12))
+        up = np.where(z > 0, z * np.abs(gap_hi), 0.0)
+        dn = np.where(z < 0, -z * np.abs(gap_lo), 0.0)
+        return float(np.max(np.concatenate([up, dn, [0.0]])))
+
+    comp = max(compl(z_in, cx, d.l, d.u), compl(z_box, x, d.l_box, d.u_box))
+    return float(np.max(np.abs(stat))), prim, comp
+
+
+def solve_daqp(d: QpData):
+    A = np.vstack([d.A, d.C])
+    bu = np.minimum(np.concatenate([d.u_box, d.b, d.u]), 1e30)
+    bl = np.maximum(np.concatenate([d.l_box, d.b, d.l]), -1e30)
+    sense = np.concatenate([np.zeros(d.n), np.full(len(d.b), 5), np.zeros(len(d.l))]).astype(c_int)
+    x, _, flag, info = daqp.solve(d.H, d.g, A, bu, bl, sense)
+    assert flag == 1, f"daqp exit flag {flag}"
+    lam = np.asarray(info["lam"])
+    n, ne = d.n, len(d.b)
+    return np.asarray(x), lam[n : n + ne], lam[n + ne :], lam[:n]
+
+
+def random_states(rng, n, half_width=0.0):
+    """States after pushes of up to ~ the capturable size (the CP beyond the CoP limits: active bounds)."""
+    for _ in range(n):
+        xi = rng.uniform(-1.0, 1.0) * (half_width + 0.04)
+        yield np.array(
+            [
+                xi * rng.uniform(0.0, 0.8),  # c
+                xi,  # xi
+                rng.uniform(-0.1, 0.1),  # p (clipped below)
+                rng.uniform(-60, 60),  # tau
+                rng.uniform(-200, 200),  # F
+                rng.uniform(-5, 5),  # H
+                rng.uniform(-0.3, 0.3),  # theta
+            ]
+        )
+
+
+@pytest.mark.parametrize(
+    ("params", "bounds"),
+    [
+        ({}, (-0.125, 0.125)),
+        ({}, (0.0, 0.0)),
+        ({"paper": True}, (-0.125, 0.125)),
+        ({"paper": True}, (0.0, 0.0)),
+    ],
+    ids=["default-foot", "default-point", "paper-foot", "paper-point"],
+)
+def test_proxqp_kkt_and_daqp_agree(params, bounds):
+    ctl = CpMpcController(params, ROBOT)
+    axis = ctl.axes[0]
+    ws = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in)
+    rng = np.random.default_rng(7)
+    n_active = 0
+    n_fallback = 0
+    n_states = 14
+    for x0 in random_states(rng, n_states, bounds[1]):
+        x0 = x0[: axis.model.n_states]
+        x0[2] = np.clip(x0[2], *bounds)
+        d = axis.qp.build(x0, 0.0, bounds)
+        res = ws.solve(d)
+        assert res.ok, res.status
+        if res.fallback != "none":
+            # the paper's nearly singular cost can exhaust ProxQP's iterations: the workspace fell back
+            assert params.get("paper"), res.status
+            n_fallback += 1
+            continue
+        qp = ws._qp
+        z = np.asarray(qp.results.z)
+        y = np.asarray(qp.results.y)
+        zin, zbox = z[: len(d.l)], z[len(d.l) :]
+        scale = 1.0 + np.abs(d.g).max()
+        stat, prim, comp = kkt_residuals(d, res.z, y, zin, zbox)
+        assert stat <= 1e-5 * scale and prim <= 1e-5 and comp <= 1e-4 * scale, (stat, prim, comp)
+        xd, yd, zind, zboxd = solve_daqp(d)
+        stat, prim, comp = kkt_residuals(d, xd, yd, zind, zboxd)
+        assert stat <= 1e-6 * scale and prim <= 1e-6 and comp <= 1e-5 * scale, (stat, prim, comp)
+        if not params.get("paper"):
+            # the default cost makes the plan unique: the two plans agree where it matters, the first CoP and
+            # torque knots (SI). (The paper's cost leaves the CoP path almost free: KKT residuals only.)
+            plan_pq, plan_d = axis.qp.unscale(res.z, x0), axis.qp.unscale(xd, x0)
+            assert abs(plan_pq.states[0, 2] - plan_d.states[0, 2]) < 1e-4
+            assert abs(plan_pq.states[0, 3] - plan_d.states[0, 3]) < 0.05
+        at_box = np.minimum(np.abs(res.z - d.l_box), np.abs(res.z - d.u_box)) < 1e-7
+        cz = d.C @ res.z
+        at_row = np.minimum(np.abs(cz - d.l), np.abs(cz - d.u)) < 1e-7
+        n_active += int(at_box.any() or at_row.any())
+    assert n_active + n_fallback >= n_states // 2, (n_active, n_fallback)  # active constraints exercised
+    if not params.get("paper"):
+        assert n_fallback == 0
+
+
+def test_fifty_states_with_active_constraints_default_formulation():
+    """50+ random states across the support kinds, ProxQP (warm-started sequence) vs daqp by KKT."""
+    ctl = CpMpcController({}, ROBOT)
+    rng = np.random.default_rng(11)
+    count = 0
+    for axis in ctl.axes:
+        ws = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in)
+        for i in range(26):
+            bounds = [(-0.125, 0.125), (0.0, 0.0), (-0.075, 0.075)][i % 3]
+            x0 = next(random_states(rng, 1, bounds[1]))
+            x0[2] = np.clip(x0[2], *bounds)
+            d = axis.qp.build(x0, 0.0, bounds)
+            res = ws.solve(d)
+            assert res.ok
+            xd, *_ = solve_daqp(d)
+            plan_pq, plan_d = axis.qp.unscale(res.z, x0), axis.qp.unscale(xd, x0)
+            np.testing.assert_allclose(plan_pq.states[:3, 2], plan_d.states[:3, 2], atol=2e-4)
+            np.testing.assert_allclose(plan_pq.states[:3, 3], plan_d.states[:3, 3], atol=0.1)
+            count += 1
+    assert count >= 50
+
+
+def test_plans_respect_hard_bounds():
+    ctl = CpMpcController({}, ROBOT)
+    axis = ctl.axes[1]
+    x0 = np.array([0.0, 0.12, 0.0, 0.0, 100.0, 0.0, 0.0])
+    d = axis.qp.build(x0, 0.0, (-0.075, 0.075))
+    res = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in).solve(d)
+    plan = axis.qp.unscale(res.z, x0)
+    assert np.all(plan.states[:, 2] <= 0.075 + 1e-6) and np.all(plan.states[:, 2] >= -0.075 - 1e-6)
+    assert np.all(np.abs(plan.states[:, 3]) <= 190.0 + 1e-3)
+    assert np.all(np.abs(plan.states[:, 6]) <= 1.5 + 1e-4)
+    assert plan.angle_slack_rad < 1e-6 and np.max(np.abs(plan.terminal_slack)) < 1e-3
+
+
+def test_beyond_capturability_uses_slack_and_still_solves():
+    """A push no one could survive: the QP stays solvable (slack reported), no exception."""
+    ctl = CpMpcController({}, ROBOT)
+    axis = ctl.axes[0]
+    x0 = np.array([0.0, 0.4, 0.0, 0.0, 3000.0, 0.0, 0.0])
+    d = axis.qp.build(x0, 0.0, (0.0, 0.0))
+    res = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in).solve(d)
+    assert res.ok
+    plan = axis.qp.unscale(res.z, x0)
+    assert max(np.max(np.abs(plan.terminal_slack)), plan.angle_slack_rad) > 1e-3
+    assert np.all(np.abs(plan.states[:, 3]) <= 190.0 + 1e-3)  # the physical bounds stay hard
