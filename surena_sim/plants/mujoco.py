@@ -1,0 +1,380 @@
+"""The full-body plant: the robot in MuJoCo under the whole-body torque layer.
+
+One ``step`` is one control period: the whole-body layer turns the balance command into joint torques at the
+measured state, then MuJoCo advances ``round(1 / (control_rate * timestep))`` physics steps with those torques
+held, the push applied at the whole-body CoM only inside its window. Honest physics: the feet touch the
+terrain only through MuJoCo contacts (no welds, equality constraints or helper forces); the only external
+force is the push; the controllers see sensed quantities only (``oracle=True`` fills
+``StateEstimate.push_force_true_in_world``, for an explicitly labelled oracle controller).
+
+Stepping uses ``mj_step1`` / ``mj_step2``: after ``mj_step1`` the kinematics of the current state are
+up to date (for the estimate and the whole-body layer), the torques are set, then ``mj_step2`` integrates.
+
+``PlantSample.wbc_solve_us`` is the whole layer's time per control period (Pinocchio terms, QP assembly and
+the ProxQP solve), not the solve alone. The support polygon the controller sees is the region the
+whole-body layer can put the CoP in (``support_from_geometry``); ankle-sensor noise follows
+``sim.sensor_noise``, seeded by the scenario's seed.
+
+``mode="posture"`` replaces the whole-body QP by a joint PD towards the initial posture plus the initial
+static torques (a placeholder that ignores the balance command); ``mode="wbc"`` (default) is the QP.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+
+import mujoco
+import numpy as np
+
+from surena_sim import robot as rb
+from surena_sim.contacts import small_convex_hull
+from surena_sim.controller import BalanceCommand
+from surena_sim.errors import ModelError
+from surena_sim.estimate import StateEstimator
+from surena_sim.plants.base import PlantSample
+from surena_sim.scenario import Push, Scenario, push_force_at
+from surena_sim.scene import Scene, build_scene
+from surena_sim.state import RobotParams, StateEstimate
+from surena_sim.support import SupportPolygon
+from surena_sim.wholebody import FootContact, WholeBodyGains, WholeBodyLayer
+
+_LOG = logging.getLogger(__name__)
+
+LINE_WIDTH_M = 0.004  # a beam strip narrower than this is modelled as a line contact
+STRIP_WIDTH_USED = 0.5  # fraction of the beam strip's width the planned contact forces may use
+EDGE_MARGIN_M = 0.01  # planned contact points lie this far inside the sole / strip edges
+
+
+def _rotation_angle(rotation: np.ndarray) -> float:
+    """Angle of a rotation matrix, in [rad]."""
+    return float(math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(rotation) - 1.0)))))
+
+
+class MujocoPlant:
+    """The robot in MuJoCo with the whole-body layer, as a :class:`~surena_sim.plants.base.Plant`.
+
+    Args:
+        scenario: the scenario (terrain, stance, friction, timestep, control rate).
+        oracle: fill ``push_force_true_in_world`` in the estimates (oracle-mode controllers only).
+        mode: ``"wbc"`` (the whole-body QP) or ``"posture"`` (joint PD placeholder).
+        gains: whole-body task gains (default :class:`WholeBodyGains`).
+        support_from_geometry: give the controller the support region the whole-body layer can use (the
+            hull of its believed contact points) instead of the estimator's instantaneous-contact polygon
+            (see :meth:`_make_estimate`).
+
+    """
+
+    name = "mujoco"
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        oracle: bool = False,
+        mode: str = "wbc",
+        gains: WholeBodyGains | None = None,
+        support_from_geometry: bool = True,
+    ) -> None:
+        self.support_from_geometry = bool(support_from_geometry)
+        self._geom_support: SupportPolygon | None = None
+        self._geom_key = np.empty(0)
+        self._contacts: tuple[FootContact, ...] | None = None
+        self._noise_std = float(scenario.sim.sensor_noise)
+        self._rng = np.random.default_rng(scenario.seed)
+        if mode not in ("wbc", "posture"):
+            raise ModelError(f"MujocoPlant mode must be 'wbc' or 'posture', got {mode!r}")
+        self.scenario = scenario
+        self.oracle = bool(oracle)
+        self.mode = mode
+        sim = scenario.sim
+        self.scene: Scene = build_scene(
+            scenario.terrain.kind, scenario.stance.support, scenario.terrain.friction, sim.timestep
+        )
+        self.model = self.scene.model
+        self.data = mujoco.MjData(self.model)
+        self.robot: RobotParams = rb.robot_params(self.scene)
+        substeps = sim.timestep * sim.control_rate
+        self.substeps = max(1, round(1.0 / substeps))
+        if abs(self.substeps * substeps - 1.0) > 1e-6:
+            raise ModelError(
+                f"sim.control_rate {sim.control_rate} Hz is not a whole fraction of "
+                f"1 / timestep ({1.0 / sim.timestep} Hz)"
+            )
+        self.control_period_s = self.substeps * sim.timestep
+        self.estimator = StateEstimator(self.scene)
+        self._noise_idx = np.array(
+            [
+                adr + i
+                for side in rb.SIDES
+                for adr in (self.scene.ankle_force_adr[side], self.scene.ankle_torque_adr[side])
+                for i in range(3)
+            ],
+            dtype=int,
+        )
+        self.tracker = self.estimator.support_tracker
+        m = self.model
+        self._root = self.scene.root_body_id
+        self._torso = self.scene.torso_body_id
+        self._stance = self.scene.stance_sides
+        self._swing = self.scene.swing_sides[0] if self.scene.swing_sides else None
+        self._act_dof = np.array([m.jnt_dofadr[m.actuator_trnid[a, 0]] for a in range(m.nu)], dtype=int)
+        self._gear = m.actuator_gear[:, 0].copy()
+        self._hip_qadr = np.array([m.joint(rb.hip_pitch_joint(s)).qposadr[0] for s in rb.SIDES], dtype=int)
+        self._terrain = np.zeros(m.ngeom, dtype=bool)
+        self._terrain[list(self.scene.terrain_geom_ids)] = True
+        self._allowed = np.zeros(m.ngeom, dtype=bool)
+        self._allowed[[self.scene.sole_geom_ids[s] for s in self._stance]] = True
+        self._allowed |= self._terrain
+        self._sole_geom = {s: self.scene.sole_geom_ids[s] for s in rb.SIDES}
+        self._foot_body = {s: self.scene.foot_body_ids[s] for s in rb.SIDES}
+        self._sole_site = {s: self.scene.sole_site_ids[s] for s in rb.SIDES}
+        self._support_geom = self.scene.support_geom_id
+        self._terrain_kind = self.scene.terrain
+        self._wbc: WholeBodyLayer | None = None
+        if mode == "wbc":
+            self._wbc = self._make_wbc(gains)
+        self._q = np.zeros(m.nq)
+        self._v = np.zeros(m.nv)
+        self._push_sum = np.zeros(3)
+        self._wrench = np.zeros(6)
+        self._estimate: StateEstimate | None = None
+        self.nominal_com_height_m = self.robot.com_height_m
+
+    # ------------------------------------------------------------------------------------------
+    def _make_wbc(self, gains: WholeBodyGains | None) -> WholeBodyLayer:
+        m = self.model
+        pin_model = rb.pinocchio_model()
+        rb.check_joint_order(self.scene.robot_model, pin_model)
+        na = m.nv - 6
+        lower, upper = np.zeros(na), np.zeros(na)
+        lower[self._act_dof - 6] = m.actuator_ctrlrange[:, 0] * self._gear
+        upper[self._act_dof - 6] = m.actuator_ctrlrange[:, 1] * self._gear
+        joint_range = np.zeros((na, 2))
+        for j in range(1, m.njnt):
+            joint_range[m.jnt_dofadr[j] - 6] = m.jnt_range[j] if m.jnt_limited[j] else (-1e3, 1e3)
+        legs = np.zeros(na, dtype=bool)
+        for s in rb.SIDES:
+            for j in rb.LEG_JOINTS:
+                legs[m.joint(f"{s}_{j}").dofadr[0] - 6] = True
+        return WholeBodyLayer(
+            pin_model,
+            {s: rb.sole_site(s) for s in rb.SIDES},
+            rb.TORSO_BODY,
+            lower,
+            upper,
+            legs,
+            self.robot.mass_kg,
+            friction=self.scenario.terrain.friction,
+            joint_damping=m.dof_damping.copy(),
+            gains=gains,
+            joint_range=joint_range,
+            flywheel_inertia=np.asarray(self.robot.flywheel_inertia_kgm2),
+        )
+
+    def reset(self) -> StateEstimate:
+        """Put the robot in the scene's initial stance and return the first estimate."""
+        m, d = self.model, self.data
+        self.scene.reset_data(d)
+        self._rng = np.random.default_rng(self.scenario.seed)
+        self._ctrl0 = self.scene.initial_ctrl.copy()
+        self._qpos0 = d.qpos.copy()
+        self._sole_pos0 = {s: d.site_xpos[self._sole_site[s]].copy() for s in self._stance}
+        self._sole_rot0 = {s: d.site_xmat[self._sole_site[s]].reshape(3, 3).copy() for s in self._stance}
+        self._time = 0.0
+        mujoco.mj_step1(m, d)
+        if self._wbc is not None:
+            rb.mj_to_pin_q(d.qpos, self._q)
+            rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
+            self._wbc.reset(self._q, self._v)
+        self._estimate = self._make_estimate(np.zeros(3))
+        return self._estimate
+
+    # ------------------------------------------------------------------------------------------
+    def believed_contacts(self) -> tuple[FootContact, ...]:
+        """Return the stance contacts the whole-body layer assumes this tick (recomputed from geometry)."""
+        d = self.data
+        out = []
+        for s in self._stance:
+            g = self._sole_geom[s]
+            if self._terrain_kind == "rock":
+                point = self.tracker.rock_point_in_world(d, g)
+                out.append(FootContact(s, "point", point[None, :]))
+            elif self._terrain_kind == "lumber":
+                strip = self.tracker.beam_strip_in_world(d, g)
+                R = d.geom_xmat[self._support_geom].reshape(3, 3)
+                axis = R[:, 0]
+                centre = d.geom_xpos[self._support_geom]
+                if len(strip) == 0:
+                    strip = self.tracker.sole_corners_in_world(d, g)[:, :2]
+                # The strip where the sole overlaps the beam top, as a rectangle along / across the beam.
+                # A beam of real width (a box) holds the foot like a thin area (6D, its four corners carry the
+                # forces, so the CoP stays on the strip); a beam narrower than LINE_WIDTH_M is a line: 5D,
+                # rotation about the beam free, forces at the two ends.
+                across_axis = R[:, 1]
+                rel = strip - centre[:2]
+                along = rel @ axis[:2]
+                across = rel @ across_axis[:2]
+                a0, a1 = along.min() + EDGE_MARGIN_M, along.max() - EDGE_MARGIN_M
+                c0, c1 = across.min(), across.max()
+                # keep the planned CoP off the strip's edges (a CoP on an edge rolls the foot)
+                shrink = 0.5 * (1.0 - STRIP_WIDTH_USED) * (c1 - c0)
+                c0, c1 = c0 + shrink, c1 - shrink
+                top = self.scene.support_height_m
+                base = np.array([centre[0], centre[1], top])
+                if c1 - c0 < LINE_WIDTH_M:
+                    mid = 0.5 * (c0 + c1)
+                    ends = np.array(
+                        [base + a0 * axis + mid * across_axis, base + a1 * axis + mid * across_axis]
+                    )
+                    ends[:, 2] = top
+                    out.append(FootContact(s, "line", ends, axis.copy()))
+                else:
+                    corners = np.array(
+                        [
+                            base + a * axis + c * across_axis
+                            for a, c in ((a1, c1), (a0, c1), (a0, c0), (a1, c0))
+                        ]
+                    )
+                    corners[:, 2] = top
+                    out.append(FootContact(s, "area", corners))
+            else:
+                corners = self.tracker.sole_corners_in_world(d, g)
+                centre = corners.mean(axis=0)
+                rel = corners - centre
+                # pull each corner in by EDGE_MARGIN_M along both sole axes (a CoP on an edge tips the foot)
+                R = d.geom_xmat[g].reshape(3, 3)
+                local = rel @ R
+                local[:, :2] -= np.sign(local[:, :2]) * EDGE_MARGIN_M
+                out.append(FootContact(s, "area", centre + local @ R.T))
+        return tuple(out)
+
+    def _control(self, command: BalanceCommand) -> tuple[float | None, bool]:
+        """Set ``data.ctrl`` for this control period; returns (layer time in [us], fallback)."""
+        m, d = self.model, self.data
+        if self._wbc is None:
+            q_err = self._qpos0[7:] - d.qpos[7:]
+            tau = self._ctrl0 * self._gear + 0.0
+            dof_tau = 400.0 * q_err[self._act_dof - 6] - 20.0 * d.qvel[self._act_dof]
+            d.ctrl[:] = np.clip(
+                (tau + dof_tau) / self._gear, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
+            )
+            return None, False
+        rb.mj_to_pin_q(d.qpos, self._q)
+        rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
+        est = self._estimate
+        momentum = np.asarray(est.angular_momentum_about_com_in_world) if est is not None else np.zeros(3)
+        contacts = self._contacts if self._contacts is not None else self.believed_contacts()
+        out = self._wbc.step(self._q, self._v, contacts, command, momentum, self._swing)
+        ctrl = out.tau[self._act_dof - 6] / self._gear
+        if not np.all(np.isfinite(ctrl)):  # never send NaN to MuJoCo
+            ctrl = np.zeros(m.nu)
+        d.ctrl[:] = ctrl
+        return out.total_us, out.fallback
+
+    def step(self, command: BalanceCommand, pushes: tuple[Push, ...]) -> PlantSample:
+        """Advance one control period under ``command``, applying the pushes that act in it."""
+        m, d = self.model, self.data
+        solve_us, fallback = self._control(command)
+        dt = m.opt.timestep
+        push_sum = np.zeros(3)
+        failure = None
+        for k in range(self.substeps):
+            if k > 0:
+                mujoco.mj_step1(m, d)
+            force = push_force_at(pushes, self._time + 0.5 * dt)
+            if force.any():
+                com = d.subtree_com[self._root]
+                d.xfrc_applied[self._root, :3] = force
+                d.xfrc_applied[self._root, 3:] = np.cross(com - d.xipos[self._root], force)
+            else:
+                d.xfrc_applied[self._root] = 0.0
+            push_sum += force
+            mujoco.mj_step2(m, d)
+            self._time += dt
+        d.xfrc_applied[self._root] = 0.0
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            failure = "NaN in the MuJoCo state"
+        mujoco.mj_step1(m, d)
+        push_avg = push_sum / self.substeps
+        estimate = self._make_estimate(push_avg) if failure is None else self._estimate
+        self._estimate = estimate
+        return self._sample(estimate, push_avg, solve_us, fallback, failure)
+
+    # ------------------------------------------------------------------------------------------
+    def _make_estimate(self, push: np.ndarray) -> StateEstimate:
+        """Estimate the state from the sensors (H1's :class:`~surena_sim.estimate.StateEstimator`).
+
+        With ``support_from_geometry`` the support polygon is the region the whole-body layer can put the
+        CoP in: the convex hull of its believed contact points (the stance soles' overlap with the terrain,
+        inside the edge margins: sole corners, the beam strip, the rock point). The instantaneous MuJoCo
+        contact set, the estimator's default, collapses to a corner when a heel unloads by a fraction of a
+        millimetre on the soft contacts, and a controller whose reference follows it is thrown off.
+
+        With ``sim.sensor_noise > 0`` Gaussian noise of that standard deviation (in [N] and [N m]) is added
+        to the ankle force/torque readings, drawn from the scenario's seed.
+        """
+        if self._noise_std > 0.0:
+            sensordata = self.data.sensordata
+            sensordata[self._noise_idx] += self._rng.normal(0.0, self._noise_std, len(self._noise_idx))
+        estimate = self.estimator.estimate(self.data, push if self.oracle else None)
+        # the contacts of this state, for the estimate's support and the next control tick's QP
+        self._contacts = self.believed_contacts()
+        if self.support_from_geometry:
+            points = np.concatenate([c.points_in_world for c in self._contacts], axis=0)[:, :2]
+            key = np.round(points, 4)
+            changed = key.shape != self._geom_key.shape or bool(np.any(key != self._geom_key))
+            if self._geom_support is None or changed:
+                self._geom_key = key
+                self._geom_support = SupportPolygon(small_convex_hull(points), self.scene.support_height_m)
+            estimate = dataclasses.replace(estimate, support=self._geom_support)
+        return estimate
+
+    def _illegal_contact(self) -> str | None:
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return None
+        geom = d.contact.geom[:n]
+        t0 = self._terrain[geom[:, 0]]
+        t1 = self._terrain[geom[:, 1]]
+        other = np.where(t0, geom[:, 1], np.where(t1, geom[:, 0], -1))
+        bad = other[(other >= 0) & ~self._allowed[np.maximum(other, 0)]]
+        if len(bad):
+            return self.model.geom(int(bad[0])).name
+        return None
+
+    def _sample(
+        self,
+        estimate: StateEstimate,
+        push: np.ndarray,
+        solve_us: float | None,
+        fallback: bool,
+        failure: str | None,
+    ) -> PlantSample:
+        d = self.data
+        torso = d.xmat[self._torso].reshape(3, 3)
+        slip, tilt = 0.0, 0.0
+        for s in self._stance:
+            site = self._sole_site[s]
+            slip = max(slip, float(np.linalg.norm(d.site_xpos[site][:2] - self._sole_pos0[s][:2])))
+            tilt = max(tilt, _rotation_angle(self._sole_rot0[s].T @ d.site_xmat[site].reshape(3, 3)))
+        return PlantSample(
+            estimate=estimate,
+            push_force_in_world=push,
+            hip_pitch_rad=d.qpos[self._hip_qadr].copy(),
+            torso_tilt_rad=float(math.acos(max(-1.0, min(1.0, torso[2, 2])))),
+            flywheel_angle_rad=np.asarray(estimate.torso_tilt_in_world).copy(),
+            stance_foot_slip_m=slip,
+            stance_foot_tilt_rad=tilt,
+            illegal_contact=self._illegal_contact(),
+            failure=failure,
+            wbc_solve_us=solve_us,
+            wbc_fallback=fallback,
+            qpos=d.qpos.copy(),
+        )
+
+    @property
+    def wbc(self) -> WholeBodyLayer | None:
+        """The whole-body layer (``None`` in posture mode)."""
+        return self._wbc

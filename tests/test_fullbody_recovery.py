@@ -1,0 +1,88 @@
+"""Closed-loop recovery on the full-body robot in MuJoCo (cp_mpc + whole-body QP), measured in simulation.
+
+Recovery claims are judged over at least 5 s after the push (failures come 2-3 s late), so the paper
+scenarios run their full 7 s. Runs that are expected to fail stop at the first failed criterion.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from surena_sim.runner import run
+from surena_sim.scene import build_scene
+
+pytestmark = pytest.mark.filterwarnings("ignore")
+
+
+def _summary(name: str, *overrides: str, stop_on_failure: bool = False) -> dict:
+    return run(name, write_outputs=False, overrides=list(overrides), stop_on_failure=stop_on_failure).summary
+
+
+def _assert_recovered(s: dict) -> None:
+    assert s["failure"] is None, s["failure"]
+    assert s["recovered"]
+    assert max(s["max_flywheel_torque_Nm"]) <= 190.0
+    assert s["max_hip_pitch_rad"] < 1.5
+    assert s["final_cp_error_m"] < 0.02
+    assert s["final_torso_tilt_rad"] < 0.1
+    assert s["foot_slip_m"] < 0.02 and s["foot_tilt_rad"] < 0.1
+    assert s["wbc_fallbacks"] == 0
+    assert s["wbc_solve_us"]["median"] > 0.0
+
+
+def test_paper_rock_recovers_with_the_hip_strategy() -> None:
+    """Point contact, push (140, 100) N for 0.05 s: recovered over 6 s after the push; the measured CMP leaves
+    the support (a point) while the measured CoP stays on it: the hip strategy did the work."""
+    s = _summary("paper-rock")
+    assert s["sim_time_s"] >= 7.0 - 1e-6
+    _assert_recovered(s)
+    assert s["max_cmp_outside_support_m"] > 0.02
+    assert s["max_cop_outside_support_m"] < 0.002
+    assert max(s["max_flywheel_torque_Nm"]) > 10.0
+
+
+def test_paper_rock_recovers_from_the_mirrored_push() -> None:
+    """The push reversed, (-140, -100) N: the pelvis pitches backward and the lifted leg's hip flexes towards
+    its range; recovered too (the lifted-foot task must not pin the leg)."""
+    s = _summary("paper-rock", "push.0.force=[-140.0, -100.0, 0.0]")
+    _assert_recovered(s)
+    assert s["max_cmp_outside_support_m"] > 0.02
+
+
+def test_paper_rock_fails_without_the_hip_strategy() -> None:
+    """The same push with the flywheel torque limited to zero (ankle strategy only, on a point) is not
+    recovered."""
+    s = _summary("paper-rock", "controller.params.torque_limit=0.0", stop_on_failure=True)
+    assert not s["recovered"]
+
+
+def test_paper_double_support_recovers() -> None:
+    """Both feet, push (360, 140) N for 0.05 s: recovered over 6 s after the push, CoP inside the polygon."""
+    s = _summary("paper-double-support")
+    assert s["sim_time_s"] >= 7.0 - 1e-6
+    _assert_recovered(s)
+    assert s["max_cop_outside_support_m"] < 0.002
+
+
+def test_quiet_stance_holds_still() -> None:
+    """No push, 2 s: the robot stays put (CP within a millimetre, no tilt, no fallback)."""
+    s = _summary("quiet-stance", "duration=2.0")
+    _assert_recovered(s)
+    assert s["max_cp_error_m"] < 1e-3 and s["max_torso_tilt_rad"] < 0.01
+
+
+def test_paper_lumber_recovers_with_the_lateral_hip_strategy() -> None:
+    """Line contact (2 cm beam along x), push (350, 100) N for 0.05 s: recovered over 6 s after the push; on
+    the lateral axis the measured CMP leaves the beam's strip while the measured CoP stays on it."""
+    result = run("paper-lumber", write_outputs=False)
+    s = result.summary
+    assert s["sim_time_s"] >= 7.0 - 1e-6
+    _assert_recovered(s)
+    model = build_scene("lumber", "right").model
+    beam = model.geom("terrain/beam")
+    beam_y, half_width = float(beam.pos[1]), float(beam.size[1])
+    cop_y = result.trace["cop_y_m"] - beam_y
+    cmp_y = result.trace["cmp_y_m"] - beam_y
+    assert np.nanmax(np.abs(cop_y)) <= half_width + 1e-3
+    assert np.nanmax(np.abs(cmp_y)) > half_width + 0.02

@@ -1,0 +1,119 @@
+"""The MuJoCo plant: rates, the push window, oracle labelling, posture placeholder, illegal contacts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from surena_sim.controller import BalanceCommand
+from surena_sim.errors import ModelError
+from surena_sim.plants.mujoco import MujocoPlant
+from surena_sim.scenario import Push, Scenario, SimSpec, StanceSpec, TerrainSpec
+
+
+def _scenario(terrain: str = "floor", support: str = "both", **sim) -> Scenario:
+    return Scenario(
+        name="t",
+        duration=1.0,
+        terrain=TerrainSpec(kind=terrain),
+        stance=StanceSpec(support=support),
+        sim=SimSpec(**sim),
+    )
+
+
+def _hold(est) -> BalanceCommand:
+    c = np.asarray(est.com_in_world[:2], dtype=float)
+    return BalanceCommand(c.copy(), np.zeros(2), c.copy())
+
+
+def test_rates_and_substeps() -> None:
+    """A 500 Hz control loop on a 1 ms timestep takes two physics steps per control period."""
+    plant = MujocoPlant(_scenario(control_rate=500.0))
+    assert plant.name == "mujoco" and plant.substeps == 2
+    assert plant.control_period_s == pytest.approx(0.002)
+    est = plant.reset()
+    sample = plant.step(_hold(est), ())
+    assert sample.estimate.time_s == pytest.approx(0.002)
+    assert plant.robot.mass_kg == pytest.approx(98.0, rel=0.05)
+    with pytest.raises(ModelError, match="control_rate"):
+        MujocoPlant(_scenario(control_rate=300.0))
+
+
+def test_push_only_inside_its_window_and_oracle_label() -> None:
+    """The applied push is the scenario's inside [start, end) and zero outside; xfrc is cleared afterwards;
+    the true push reaches the estimate only in oracle mode; the push's impulse shows in the momentum."""
+    push = Push(start=0.01, duration=0.02, force=(200.0, -100.0, 0.0))
+    for oracle in (False, True):
+        plant = MujocoPlant(_scenario(), oracle=oracle)
+        est = plant.reset()
+        applied = []
+        for _ in range(60):
+            sample = plant.step(_hold(est), (push,))
+            est = sample.estimate
+            applied.append(sample.push_force_in_world.copy())
+            if oracle:
+                np.testing.assert_allclose(est.push_force_true_in_world, sample.push_force_in_world)
+            else:
+                assert est.push_force_true_in_world is None
+        applied = np.array(applied)
+        inside = np.arange(60) * 0.001
+        in_window = (inside >= 0.01 - 1e-9) & (inside < 0.03 - 1e-9)
+        np.testing.assert_allclose(applied[in_window], np.tile(push.force, (in_window.sum(), 1)))
+        assert np.all(applied[~in_window] == 0.0)
+        assert np.all(plant.data.xfrc_applied == 0.0)
+        np.testing.assert_allclose(applied.sum(axis=0) * 0.001, push.impulse_Ns, atol=1e-9)
+
+
+def test_posture_placeholder_stands_and_reports_samples() -> None:
+    """The posture-holding placeholder keeps the robot standing on the floor (0.5 s); samples are filled."""
+    plant = MujocoPlant(_scenario(), mode="posture")
+    est = plant.reset()
+    com0 = est.com_in_world.copy()
+    for _ in range(500):
+        sample = plant.step(_hold(est), ())
+        est = sample.estimate
+    assert np.linalg.norm(est.com_in_world - com0) < 0.01
+    assert sample.illegal_contact is None and sample.failure is None
+    assert sample.stance_foot_slip_m < 1e-3 and sample.stance_foot_tilt_rad < 0.01
+    assert sample.hip_pitch_rad.shape == (2,) and sample.qpos.shape == (plant.model.nq,)
+    assert sample.wbc_solve_us is None
+
+
+def test_fall_reports_illegal_contact() -> None:
+    """Without balance control (posture placeholder) a pushed robot on the rock falls and a non-sole geom
+    touching the terrain is reported by name."""
+    plant = MujocoPlant(_scenario("rock", "right"), mode="posture")
+    est = plant.reset()
+    push = Push(start=0.0, duration=0.2, force=(0.0, 150.0, 0.0))
+    names = set()
+    for _ in range(3000):
+        sample = plant.step(_hold(est), (push,))
+        est = sample.estimate
+        if sample.illegal_contact is not None:
+            names.add(sample.illegal_contact)
+            break
+    assert names, "the robot should have fallen onto the terrain"
+    assert all(not n.endswith("right_sole_geom") for n in names)
+
+
+def test_sensor_noise_is_seeded_and_reaches_the_estimate() -> None:
+    """``sim.sensor_noise`` perturbs the measured ground reaction (not the physics' own state), reproducibly
+    for a seed; zero noise leaves the measurement equal to the noiseless one."""
+
+    def grf(noise: float, seed: int) -> np.ndarray:
+        sc = Scenario(name="t", duration=1.0, sim=SimSpec(sensor_noise=noise), seed=seed)
+        plant = MujocoPlant(sc)
+        est = plant.reset()
+        out = []
+        for _ in range(5):
+            est = plant.step(_hold(est), ()).estimate
+            out.append(est.ground_reaction_force_in_world.copy())
+        return np.array(out)
+
+    clean = grf(0.0, 1)
+    np.testing.assert_allclose(grf(0.0, 2), clean, atol=1e-6)
+    noisy = grf(5.0, 1)
+    np.testing.assert_allclose(grf(5.0, 1), noisy, atol=1e-6)
+    assert not np.allclose(grf(5.0, 2), noisy)
+    deviation = noisy - clean
+    assert 0.5 < np.abs(deviation).max() < 100.0

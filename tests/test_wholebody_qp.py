@@ -1,0 +1,160 @@
+"""The whole-body QP against independent computations (MuJoCo Jacobians and dynamics, a second solver).
+
+The problems are built at the initial stances of the real scenes (robot + terrain from the bundled model),
+with a non-zero flywheel-torque command so that the solution is not the trivial static one.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from surena_sim import robot as rb
+from surena_sim.controller import BalanceCommand
+from surena_sim.plants.mujoco import MujocoPlant
+from surena_sim.scenario import Scenario, StanceSpec, TerrainSpec
+from surena_sim.wholebody_qp import WbcSolution
+
+CASES = [("floor", "both", "area", 6), ("lumber", "right", "area", 6), ("rock", "right", "point", 3)]
+
+
+def _plant(terrain: str, support: str) -> MujocoPlant:
+    sc = Scenario(
+        name="t", duration=1.0, terrain=TerrainSpec(kind=terrain), stance=StanceSpec(support=support)
+    )
+    plant = MujocoPlant(sc)
+    plant.reset()
+    return plant
+
+
+def _solve(plant: MujocoPlant, torque=(8.0, 12.0)):
+    est = plant._estimate  # the state the layer sees
+    com = est.com_in_world[:2]
+    command = BalanceCommand(com.copy(), np.array(torque), com.copy())
+    contacts = plant.believed_contacts()
+    out = plant.wbc.step(plant._q, plant._v, contacts, command, np.zeros(3), plant._swing)
+    return out, contacts, command
+
+
+@pytest.mark.parametrize(("terrain", "support", "kind", "rows"), CASES)
+def test_contact_constraint_rank_and_solution(terrain: str, support: str, kind: str, rows: int) -> None:
+    """Each stance foot contributes the rows its contact constrains; the solve succeeds on every terrain."""
+    plant = _plant(terrain, support)
+    out, contacts, _ = _solve(plant)
+    assert out.ok and not out.fallback
+    assert {c.kind for c in contacts} == {kind}
+    problem = plant.wbc.last_problem
+    assert problem.A.shape[0] == 6 + rows * len(contacts)
+    assert np.linalg.matrix_rank(problem.A) == problem.A.shape[0]
+
+
+@pytest.mark.parametrize(("terrain", "support", "kind", "rows"), CASES)
+def test_torques_reproduce_dynamics_with_mujoco_jacobians(
+    terrain: str, support: str, kind: str, rows: int
+) -> None:
+    """Pinocchio's rnea with the QP's accelerations, minus the contact forces mapped through MuJoCo's own
+    point Jacobians, gives zero on the floating base and the QP's torques on the joints."""
+    plant = _plant(terrain, support)
+    out, contacts, _ = _solve(plant)
+    m, d = plant.model, plant.data
+    pin_model = rb.pinocchio_model()
+    pin_data = pin_model.createData()
+    q, v = plant._q, plant._v
+    tau_full = pin.rnea(pin_model, pin_data, q, v, out.qdd) + m.dof_damping * v
+    generalized_mj = np.zeros(m.nv)
+    jac = np.zeros((3, m.nv))
+    k = 0
+    for c in contacts:
+        body = plant.scene.foot_body_ids[c.side]
+        for p in c.points_in_world:
+            mujoco.mj_jac(m, d, jac, None, p, body)
+            generalized_mj += jac.T @ out.forces_in_world[k]
+            k += 1
+    # MuJoCo base coordinates: v_pin = T qvel, so generalized forces map as f_pin = T^-T f_mj
+    T = rb.mj_to_pin_velocity_map(d.qpos)
+    generalized_pin = np.linalg.solve(T.T, generalized_mj)
+    residual = tau_full - generalized_pin
+    scale = np.abs(tau_full).max()
+    assert np.abs(residual[:6]).max() < 1e-6 * scale
+    np.testing.assert_allclose(residual[6:], out.tau, atol=1e-6 * scale)
+    # the contact forces respect the friction pyramid and unilaterality
+    f = out.forces_in_world
+    assert np.all(f[:, 2] >= -1e-6)
+    assert np.all(np.abs(f[:, :2]) <= f[:, 2:3] * plant.scenario.terrain.friction + 1e-6)
+
+
+@pytest.mark.parametrize(("terrain", "support"), [("floor", "both"), ("rock", "right")])
+def test_torques_applied_in_mujoco_give_the_planned_motion(terrain: str, support: str) -> None:
+    """At the (static) initial state, MuJoCo driven by the QP's torques reproduces its joint accelerations
+    and total ground reaction to a tolerance (MuJoCo's contact is soft, the QP's rigid)."""
+    plant = _plant(terrain, support)
+    out, _, _ = _solve(plant)
+    m = plant.model
+    d = mujoco.MjData(m)
+    plant.scene.reset_data(d)
+    d.ctrl[:] = out.tau[plant._act_dof - 6] / plant._gear
+    mujoco.mj_forward(m, d)
+    # qvel = 0: the MuJoCo -> Pinocchio acceleration map is the velocity map
+    qacc_pin = rb.mj_to_pin_velocity_map(d.qpos) @ d.qacc
+    assert np.abs(qacc_pin[6:] - out.qdd[6:]).max() < 0.1 + 0.02 * np.abs(out.qdd).max()
+    grf = np.zeros(3)
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(m, d, i, f6)
+        force = d.contact[i].frame.reshape(3, 3).T @ f6[:3]
+        grf += force if d.contact[i].geom[1] in plant.scene.sole_geom_ids.values() else -force
+    planned = out.forces_in_world.sum(axis=0)
+    assert np.linalg.norm(grf - planned) < 0.03 * planned[2]
+
+
+def test_solution_matches_a_second_solver() -> None:
+    """The same problem solved by DAQP (an active-set solver) gives the same accelerations and forces."""
+    daqp = pytest.importorskip("daqp")
+    plant = _plant("rock", "right")
+    out, _, _ = _solve(plant)
+    p = plant.wbc.last_problem
+    n = p.H.shape[0]
+    finite_l = np.where(np.isfinite(p.l), p.l, -1e30)
+    finite_u = np.where(np.isfinite(p.u), p.u, 1e30)
+    A = np.vstack([p.A, p.C])
+    bupper = np.concatenate([p.b, finite_u])
+    blower = np.concatenate([p.b, finite_l])
+    sense = np.concatenate([np.full(len(p.b), 5), np.zeros(len(p.l))]).astype(np.int32)  # 5: equality
+    x, _, exitflag, _ = daqp.solve(p.H, p.g, A, bupper, blower, sense)
+    assert exitflag >= 1
+    scale = np.concatenate([np.ones(plant.wbc.nv), np.full(n - plant.wbc.nv, plant.wbc.gains.force_scale)])
+    np.testing.assert_allclose(out.qdd, x[: plant.wbc.nv], atol=1e-3)
+    np.testing.assert_allclose(out.forces_in_world.reshape(-1), (x * scale)[plant.wbc.nv :], atol=0.5)
+
+
+def test_failed_solve_falls_back_to_decayed_torques_and_never_nan(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An injected solver failure returns the last good torques times the decay, counted, finite; a NaN state
+    is a failed solve too (nothing non-finite reaches MuJoCo)."""
+    plant = _plant("rock", "right")
+    good, _, _ = _solve(plant)
+    assert good.ok
+    wbc = plant.wbc
+
+    def failing(problem):
+        return WbcSolution(np.full(problem.H.shape[0], np.nan), False, 0, 1.0)
+
+    monkeypatch.setattr(wbc.workspace, "solve", failing)
+    first, _, _ = _solve(plant)
+    second, _, _ = _solve(plant)
+    decay = wbc.gains.fallback_decay
+    assert first.fallback and second.fallback and not first.ok
+    np.testing.assert_allclose(first.tau, good.tau * decay)
+    np.testing.assert_allclose(second.tau, good.tau * decay**2)
+    assert wbc.failures == 2
+    monkeypatch.undo()
+    plant._q[8] = np.nan  # a corrupted state: the real solver is given a NaN problem
+    bad, _, _ = _solve(plant)
+    assert bad.fallback and np.all(np.isfinite(bad.tau))
+    # the plant steps MuJoCo with finite controls and keeps going
+    est = plant._estimate
+    cmd = BalanceCommand(est.com_in_world[:2].copy(), np.zeros(2), est.com_in_world[:2].copy())
+    sample = plant.step(cmd, ())
+    assert np.all(np.isfinite(plant.data.ctrl))
+    assert sample.failure is None
