@@ -371,6 +371,70 @@ class SolveResult:
         return self.fallback != "failed"
 
 
+def polish(data: QpData, z: np.ndarray, z_mult: np.ndarray, tol: float) -> np.ndarray | None:
+    """Re-solve the KKT system of the active set of an approximate solution: a deterministic refinement.
+
+    ProxQP's AVX-512 build rounds differently depending on where its internal buffers lie in memory (the
+    vectorised kernels peel loops to a 64-byte boundary; the heap only guarantees 16 bytes), so the same
+    QP gives solutions that differ by ~1e-12 from one process to the next (the heap layout follows, among
+    others, ``PYTHONHASHSEED``). The exact solution of the equality-constrained problem on the active set
+    depends only on the data and on that (discrete) set, so runs are reproducible bit for bit.
+
+    Args:
+        data: the QP.
+        z: ProxQP's solution, shape ``(n,)``.
+        z_mult: ProxQP's inequality multipliers, shape ``(n_in + n,)`` (the rows of ``C``, then the bounds;
+            positive on an active upper bound, negative on a lower one, exactly 0 when inactive).
+        tol: primal tolerance of the check, in the scaled units.
+
+    Returns:
+        The refined solution, shape ``(n,)``, or ``None`` when the active set does not give a solution that
+        satisfies the constraints and the multipliers' signs within ``tol`` (the caller keeps ``z``).
+
+    """
+    n, n_in = data.n, len(data.l)
+    mult_c, mult_box = z_mult[:n_in], z_mult[n_in:]
+    active_tol = 1e-9  # multipliers of inactive constraints are exactly 0; weakly active ones may stay free
+    hi_c, lo_c = mult_c > active_tol, mult_c < -active_tol
+    hi_x, lo_x = mult_box > active_tol, mult_box < -active_tol
+    fixed = hi_x | lo_x
+    free = ~fixed
+    z_fixed = np.where(hi_x, data.u_box, data.l_box)[fixed]
+    act_c = hi_c | lo_c
+    E = np.vstack([data.A, data.C[act_c]])
+    e = np.concatenate([data.b, np.where(hi_c, data.u, data.l)[act_c]]) - E[:, fixed] @ z_fixed
+    E_free = E[:, free]
+    n_free, n_rows = int(free.sum()), E.shape[0]
+    kkt = np.zeros((n_free + n_rows, n_free + n_rows))
+    kkt[:n_free, :n_free] = data.H[np.ix_(free, free)]
+    kkt[:n_free, n_free:] = E_free.T
+    kkt[n_free:, :n_free] = E_free
+    rhs = np.concatenate([-data.g[free] - data.H[np.ix_(free, fixed)] @ z_fixed, e])
+    try:
+        sol = np.linalg.solve(kkt, rhs)
+    except np.linalg.LinAlgError:
+        return None
+    z_new = np.empty(n)
+    z_new[free], z_new[fixed] = sol[:n_free], z_fixed
+    lam = sol[n_free:]
+    # the bounds' multipliers from stationarity: H z + g + E' lam + mu = 0
+    mu = -(data.H[fixed] @ z_new + data.g[fixed] + E[:, fixed].T @ lam)
+    lam_c = lam[len(data.b) :]
+    cz = data.C @ z_new
+    ok = (
+        np.all(np.isfinite(z_new))
+        and np.all(z_new >= data.l_box - tol)
+        and np.all(z_new <= data.u_box + tol)
+        and np.all(cz >= data.l - tol)
+        and np.all(cz <= data.u + tol)
+        and np.all(np.abs(data.A @ z_new - data.b) <= tol)
+        and np.all(np.where(hi_x[fixed], mu, -mu) >= -tol)
+        and np.all(np.where(hi_c[act_c], lam_c, -lam_c) >= -tol)
+        and np.max(np.abs(z_new - z), initial=0.0) <= 1e3 * tol
+    )
+    return z_new if ok else None
+
+
 def _daqp_solve(data: QpData) -> np.ndarray | None:
     """Cold solve with daqp (a dual active-set solver), or ``None`` if daqp is missing or fails."""
     try:
@@ -396,7 +460,8 @@ class ProxQpWorkspace:
     augmented Lagrangian may need thousands of iterations) when it is installed, else by ProxQP from
     scratch; the next solve then starts ProxQP cold. If that fails too the result is marked ``failed`` (the
     caller decides what to command). ``eps_abs`` is not loosened (NOTES numerics); ``max_iter`` (outer
-    iterations) is kept small so that a failing warm solve costs little.
+    iterations) is kept small so that a failing warm solve costs little. Every ProxQP solution is refined on
+    its active set (:func:`polish`, ``use_polish``) so that runs are reproducible across processes.
     """
 
     def __init__(self, n: int, n_eq: int, n_in: int, eps_abs: float = 1e-7, max_iter: int = 30) -> None:
@@ -414,8 +479,12 @@ class ProxQpWorkspace:
         self._initialised = False
         self._cold_next = False
         self.use_daqp_fallback = True
+        # refine every ProxQP solution on its active set (see :func:`polish`): reproducible runs
+        self.use_polish = True
+        self.polish_tol = 10.0 * eps_abs
         self.n_cold = 0
         self.n_failed = 0
+        self.n_unpolished = 0
 
     def solve(self, data: QpData) -> SolveResult:
         """Solve ``data`` (its matrices must be the ones of the first call), warm-started."""
@@ -435,7 +504,10 @@ class ProxQpWorkspace:
         z = np.array(qp.results.x, copy=True)
         fallback = "none"
         status_name = str(status).rsplit(".", 1)[-1]
-        if status != proxqp.QPSolverOutput.PROXQP_SOLVED or not np.all(np.isfinite(z)):
+        solved = status == proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(z)))
+        if solved:
+            z = self._polished(data, z)
+        else:
             self.n_cold += 1
             fallback = "cold"
             self._cold_next = True
@@ -454,5 +526,17 @@ class ProxQpWorkspace:
                 ):
                     self.n_failed += 1
                     fallback = "failed"
+                else:
+                    z = self._polished(data, z)
         solve_us = (time.perf_counter() - t0) * 1e6
         return SolveResult(z, status_name, iters, solve_us, fallback)
+
+    def _polished(self, data: QpData, z: np.ndarray) -> np.ndarray:
+        """ProxQP's solution ``z`` refined by :func:`polish`, or ``z`` itself where that fails."""
+        if not self.use_polish:
+            return z
+        refined = polish(data, z, np.asarray(self._qp.results.z), self.polish_tol)
+        if refined is None:
+            self.n_unpolished += 1
+            return z
+        return refined
