@@ -35,7 +35,9 @@ def run_wbc_benchmark(
 
     Returns:
         ``{"scene", "ticks", "tick_us": {median, p99}, "wbc_us": {median, p99}`` (terms, assembly, solve),
-        ``"qp_solve_us": {median, p99}, "controller_us_mean"`` (the balance controller, amortised),
+        ``"qp_solve_us", "wbc_terms_us"`` (Pinocchio), ``"wbc_assembly_us"`` (the QP build), each
+        ``{median, p99}``,
+        ``"controller_us_mean"`` (the balance controller, amortised),
         ``"estimate_us": {median, p99}`` (the state estimate, timed again apart), ``"mj_step_us": {median,
         p99}, "tick_over_step"``: ratio of medians, ``"real_time_factor"``: simulated over wall time of the
         control loop (without the extra estimate timing)``}``.
@@ -64,6 +66,8 @@ def run_wbc_benchmark(
     est_us = np.empty(ticks)
     wbc_us = np.empty(ticks)
     qp_us = np.empty(ticks)
+    terms_us = np.full(ticks, np.nan)
+    build_us = np.full(ticks, np.nan)
     loop_start = None
     for i in range(warmup + ticks):
         if i == warmup:
@@ -83,7 +87,12 @@ def run_wbc_benchmark(
             plant.estimator.estimate(plant.data)  # timed again on its own (same state, result unused)
             est_us[k] = (time.perf_counter() - te) * 1e6
             wbc_us[k] = sample.wbc_solve_us or np.nan
-            qp_us[k] = plant.wbc.last_solve_us if plant.wbc is not None else np.nan
+            if plant.wbc is not None:
+                qp_us[k] = plant.wbc.last_solve_us
+                terms_us[k] = plant.wbc.last_terms_us
+                build_us[k] = plant.wbc.last_build_us
+            else:
+                qp_us[k] = np.nan
     loop_wall = time.perf_counter() - loop_start - float(np.sum(est_us)) * 1e-6
 
     model = plant.model
@@ -105,6 +114,8 @@ def run_wbc_benchmark(
         "tick_us": tick_stats,
         "wbc_us": _stats(wbc_us),
         "qp_solve_us": _stats(qp_us),
+        "wbc_terms_us": _stats(terms_us),
+        "wbc_assembly_us": _stats(build_us),
         "controller_us_mean": float(np.mean(ctrl_us)),
         "estimate_us": _stats(est_us),
         "mj_step_us": step_stats,
@@ -113,7 +124,29 @@ def run_wbc_benchmark(
     }
 
 
-if __name__ == "__main__":
+def main(argv: list[str] | None = None) -> int:
+    """``python -m surena_sim.bench_wbc [--terrain T --support S | --all] [--ticks N]``: print the JSON."""
+    import argparse
     import json
 
-    print(json.dumps(run_wbc_benchmark(), indent=2))
+    parser = argparse.ArgumentParser(
+        prog="python -m surena_sim.bench_wbc", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument("--terrain", default="rock", help="terrain of the scene (default: rock)")
+    parser.add_argument("--support", default="right", help="stance (default: right)")
+    parser.add_argument("--ticks", type=int, default=2000, help="timed control ticks (default: 2000)")
+    parser.add_argument("--controller", default="cp_mpc", help="balance controller (default: cp_mpc)")
+    parser.add_argument(
+        "--all",
+        action="store_true",
+        help="the rock (right foot) and the floor (both feet) one after the other",
+    )
+    args = parser.parse_args(argv)
+    scenes = [("rock", "right"), ("floor", "both")] if args.all else [(args.terrain, args.support)]
+    results = [run_wbc_benchmark(t, s, args.ticks, args.controller) for t, s in scenes]
+    print(json.dumps(results[0] if len(results) == 1 else results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -36,6 +36,9 @@ _COS_EDGE_TILT = float(
     np.cos(EDGE_TILT_RAD)
 )  # the previous polygon is returned when no support point moved more than this
 
+_NO_POINTS = np.empty((0, 3))
+_NO_POINTS.flags.writeable = False
+
 #: Sole corners in the sole geom's frame, as multiples of its half sizes, bottom face (z = -1).
 _CORNERS = np.array([[1.0, 1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, -1.0], [1.0, -1.0, -1.0]])
 
@@ -60,6 +63,8 @@ class SupportTracker:
         self._height = scene.support_height_m
         self._support_pos = model.geom_pos[self._support_id].copy()
         self._support_size = model.geom_size[self._support_id].copy()
+        self._rock_radius = float(self._support_size[0])
+        self._rock_centre = tuple(float(x) for x in self._support_pos)
         self._corner_scale = {int(g): _CORNERS * model.geom_size[g] for g in self._all_sole_ids}
         self._sole_of_geom = np.full(model.ngeom, -1, dtype=int)
         self._sole_of_geom[list(self._all_sole_ids)] = self._all_sole_ids
@@ -128,17 +133,25 @@ class SupportTracker:
         """
         chunks = []
         sole, pos = self._contact_soles(data)
+        soles_in_contact = set(sole.tolist())
         for side, g in zip(("left", "right"), self._all_sole_ids, strict=True):
             stance = g in self._sole_ids
-            pts = pos[sole == g]
+            pts = pos[sole == g] if g in soles_in_contact else _NO_POINTS
             touching = len(pts) > 0
             if self._kind == "rock" and stance:
-                if self._sole_gap(data, g) <= FALLBACK_GAP_M:
+                apex, gap = self._rock_apex_and_gap(data, g)
+                if gap <= FALLBACK_GAP_M:
                     touching = True
-                    apex = self.rock_point_in_world(data, g)
                     chunks.append(apex[None, :2])
                     # keep contacts elsewhere (e.g. the sole's edge on the floor), drop the rock's own
-                    pts = pts[np.sum((pts - apex) ** 2, axis=1) > ROCK_CONTACT_RADIUS_M**2]
+                    if len(pts):
+                        ax, ay, az = apex.tolist()
+                        keep = [
+                            i
+                            for i, (x, y, z) in enumerate(pts.tolist())
+                            if (x - ax) ** 2 + (y - ay) ** 2 + (z - az) ** 2 > ROCK_CONTACT_RADIUS_M**2
+                        ]
+                        pts = pts[keep]
                 if len(pts):
                     chunks.append(pts[:, :2])
             elif touching:
@@ -158,7 +171,19 @@ class SupportTracker:
             self.touching[side] = touching
         if not chunks:
             return np.empty((0, 2))
-        return np.concatenate(chunks, axis=0)
+        return chunks[0] if len(chunks) == 1 else np.concatenate(chunks, axis=0)
+
+    def _rock_apex_and_gap(self, data: mujoco.MjData, sole_geom_id: int) -> tuple[np.ndarray, float]:
+        """Return the rock point (:meth:`rock_point_in_world`, shape ``(3,)``) and :meth:`_sole_gap` [m]."""
+        rot = data.geom_xmat[sole_geom_id]
+        zx, zy, zz = float(rot[2]), float(rot[5]), float(rot[8])  # the sole's z axis in the world
+        gx, gy, gz = data.geom_xpos[sole_geom_id].tolist()
+        half = float(self._model.geom_size[sole_geom_id][2])
+        radius = self._rock_radius
+        cx, cy, cz = self._rock_centre
+        ax, ay, az = cx + radius * zx, cy + radius * zy, cz + radius * zz
+        gap = (gx - half * zx - ax) * zx + (gy - half * zy - ay) * zy + (gz - half * zz - az) * zz
+        return np.array([ax, ay, az]), gap
 
     def nominal_points_in_world(self, data: mujoco.MjData) -> np.ndarray:
         """Geometric support points of the stance soles regardless of contact, shape ``(n, 2)`` in [m]."""

@@ -41,15 +41,9 @@ from surena_sim import robot as rb
 from surena_sim.contacts import SupportTracker
 from surena_sim.scene import Scene
 from surena_sim.state import FootWrench, StateEstimate
+from surena_sim.support import SupportPolygon
 
 CONTACT_FORCE_THRESHOLD_N = 20.0  # a foot whose ground normal force exceeds this is "in contact"
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (``np.cross`` has a large fixed overhead), shape ``(3,)``."""
-    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
-    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 class StateEstimator:
@@ -79,6 +73,7 @@ class StateEstimator:
         self.gravity_mps2 = float(np.linalg.norm(self.model.opt.gravity))
         self.support_height_m = float(scene.support_height_m)
         self._gravity = self.model.opt.gravity.copy()
+        self._gravity_xyz = tuple(float(x) for x in self._gravity)
         self._q = np.zeros(self.pin_model.nq)
         self._v = np.zeros(self.pin_model.nv)
         self._R = np.zeros(9)
@@ -111,35 +106,53 @@ class StateEstimator:
         raise KeyError(f"unknown side {side!r}; valid: {', '.join(rb.SIDES)}")
 
     def _foot_wrench(self, data: mujoco.MjData, foot: tuple, touching: bool = True) -> FootWrench:
+        # 3-vector algebra on Python floats: numpy's per-call overhead dominates at this size
         _, body, mass, ankle, sole, f_adr, t_adr = foot
-        R_site = data.site_xmat[ankle].reshape(3, 3)
-        f_parent = R_site @ data.sensordata[f_adr : f_adr + 3]
-        t_parent = R_site @ data.sensordata[t_adr : t_adr + 3]
-        p_site = data.site_xpos[ankle]
-        weight = mass * self._gravity
-        force = -f_parent - weight
-        torque_site = -t_parent - _cross(data.xipos[body] - p_site, weight)
-        p_sole = data.site_xpos[sole].copy()
-        torque_sole = torque_site + _cross(p_site - p_sole, force)
-        n = data.site_xmat[sole].reshape(3, 3)[:, 2]
-        fn = float(force @ n)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = data.site_xmat[ankle].tolist()
+        sensordata = data.sensordata
+        fx, fy, fz = sensordata[f_adr : f_adr + 3].tolist()
+        mx, my, mz = sensordata[t_adr : t_adr + 3].tolist()
+        sx, sy, sz = data.site_xpos[ankle].tolist()
+        bx, by, bz = data.xipos[body].tolist()
+        gx, gy, gz = self._gravity_xyz
+        wx, wy, wz = mass * gx, mass * gy, mass * gz
+        # ground force: -f_parent - m_f g, with f_parent = R_site f_sensor
+        force_x = -(r00 * fx + r01 * fy + r02 * fz) - wx
+        force_y = -(r10 * fx + r11 * fy + r12 * fz) - wy
+        force_z = -(r20 * fx + r21 * fy + r22 * fz) - wz
+        # torque about the site: -t_parent - (c_f - site) x m_f g
+        dx, dy, dz = bx - sx, by - sy, bz - sz
+        tsx = -(r00 * mx + r01 * my + r02 * mz) - (dy * wz - dz * wy)
+        tsy = -(r10 * mx + r11 * my + r12 * mz) - (dz * wx - dx * wz)
+        tsz = -(r20 * mx + r21 * my + r22 * mz) - (dx * wy - dy * wx)
+        px, py, pz = data.site_xpos[sole].tolist()
+        # moved to the sole centre: + (site - sole) x force
+        ex, ey, ez = sx - px, sy - py, sz - pz
+        tx = tsx + (ey * force_z - ez * force_y)
+        ty = tsy + (ez * force_x - ex * force_z)
+        tz = tsz + (ex * force_y - ey * force_x)
+        sole_rot = data.site_xmat[sole]
+        nx, ny, nz = float(sole_rot[2]), float(sole_rot[5]), float(sole_rot[8])  # sole z axis
+        fn = force_x * nx + force_y * ny + force_z * nz
         in_contact = touching and fn > self.threshold_N
         if fn > 1e-9:
-            cop3 = p_sole + _cross(n, torque_sole) / fn
-            cop = cop3[:2].copy()
+            cop = np.array([px + (ny * tz - nz * ty) / fn, py + (nz * tx - nx * tz) / fn])
         else:
             cop = np.full(2, np.nan)
         return FootWrench(
-            force_in_world=force,
-            torque_about_sole_in_world=torque_sole,
-            sole_in_world=p_sole,
+            force_in_world=np.array([force_x, force_y, force_z]),
+            torque_about_sole_in_world=np.array([tx, ty, tz]),
+            sole_in_world=np.array([px, py, pz]),
             cop_in_world=cop,
             in_contact=bool(in_contact),
         )
 
     # ----------------------------------------------------------------------------------------------
     def estimate(
-        self, data: mujoco.MjData, push_force_true_in_world: np.ndarray | None = None
+        self,
+        data: mujoco.MjData,
+        push_force_true_in_world: np.ndarray | None = None,
+        support: SupportPolygon | None = None,
     ) -> StateEstimate:
         """Estimate the state at ``data``.
 
@@ -147,6 +160,9 @@ class StateEstimator:
             data: MuJoCo data after ``mj_step`` or ``mj_forward`` (sensors and contacts computed).
             push_force_true_in_world: the true push, shape ``(3,)`` in [N], passed through for controllers in
                 an explicitly labelled oracle mode; ``None`` otherwise.
+            support: a support polygon to report instead of the contact-geometry one (a plant that knows the
+                region its whole-body layer can use); ``None``: :meth:`SupportTracker.support_polygon`.
+                Which feet touch comes from the contact geometry either way.
 
         Returns:
             The StateEstimate (fresh arrays; nothing in it is reused by later calls).
@@ -158,43 +174,61 @@ class StateEstimator:
         R = self._R.reshape(3, 3)
         v[0:3] = data.qvel[0:3] @ R  # R^T qvel_lin
         v[3:] = data.qvel[3:]
-        hg = pin.computeCentroidalMomentum(self.pin_model, self.pin_data, q, v)
+        hg = pin.computeCentroidalMomentum(self.pin_model, self.pin_data, q, v).vector  # [linear; angular]
         com = self.pin_data.com[0].copy()
-        linear = np.array(hg.linear)
-        angular = np.array(hg.angular)
+        linear = hg[:3]
+        angular = hg[3:]
         com_vel = linear / self.mass_kg
 
-        support = self.support_tracker.support_polygon(data)  # also updates support_tracker.touching
-        touching = self.support_tracker.touching
+        tracker = self.support_tracker
+        if support is None:
+            support = tracker.support_polygon(data)  # also updates support_tracker.touching
+        else:
+            tracker.points_in_world(data)  # updates support_tracker.touching
+        touching = tracker.touching
         wrenches: dict[str, FootWrench] = {}
-        grf = np.zeros(3)
-        hdot = np.zeros(3)
-        torque_about_origin = np.zeros(3)  # ground torque about the world origin
+        cx, cy, cz = com.tolist()
+        grf_x = grf_y = grf_z = 0.0
+        hdot_x = hdot_y = hdot_z = 0.0
+        origin_x = origin_y = 0.0  # ground torque about the world origin (x, y)
         for foot in self._feet:
-            w = self._foot_wrench(data, foot, touching[foot[0]])
+            if not touching[foot[0]]:
+                continue  # not in contact whatever its sensor reads
+            w = self._foot_wrench(data, foot, True)
             if not w.in_contact:
                 continue
             wrenches[foot[0]] = w
-            grf += w.force_in_world
-            hdot += _cross(w.sole_in_world - com, w.force_in_world) + w.torque_about_sole_in_world
-            torque_about_origin += _cross(w.sole_in_world, w.force_in_world) + w.torque_about_sole_in_world
+            fx, fy, fz = w.force_in_world.tolist()
+            px, py, pz = w.sole_in_world.tolist()
+            tx, ty, tz = w.torque_about_sole_in_world.tolist()
+            grf_x += fx
+            grf_y += fy
+            grf_z += fz
+            rx, ry, rz = px - cx, py - cy, pz - cz
+            hdot_x += (ry * fz - rz * fy) + tx
+            hdot_y += (rz * fx - rx * fz) + ty
+            hdot_z += (rx * fy - ry * fx) + tz
+            origin_x += (py * fz - pz * fy) + tx
+            origin_y += (pz * fx - px * fz) + ty
+        grf = np.array([grf_x, grf_y, grf_z])
+        hdot = np.array([hdot_x, hdot_y, hdot_z])
 
         h = self.support_height_m
-        height = max(float(com[2] - h), 1e-3)
+        height = max(cz - h, 1e-3)
         omega = math.sqrt(self.gravity_mps2 / height)
-        fz = float(grf[2])
-        if fz > self.threshold_N:
+        if grf_z > self.threshold_N:
             # CoP on the plane z = h: torque about (p_x, p_y, h) has no horizontal part.
-            tau_x = torque_about_origin[0] + h * grf[1]
-            tau_y = torque_about_origin[1] - h * grf[0]
-            cop = np.array([-tau_y / fz, tau_x / fz])
-            cmp = com[:2] - (com[2] - h) * grf[:2] / fz
+            tau_x = origin_x + h * grf_y
+            tau_y = origin_y - h * grf_x
+            cop = np.array([-tau_y / grf_z, tau_x / grf_z])
+            cmp = np.array([cx - (cz - h) * grf_x / grf_z, cy - (cz - h) * grf_y / grf_z])
         else:
             cop = np.full(2, np.nan)
             cmp = np.full(2, np.nan)
 
-        z_torso = data.xmat[self._torso].reshape(3, 3)[:, 2]
-        tilt = np.array([math.atan2(-z_torso[1], z_torso[2]), math.atan2(z_torso[0], z_torso[2])])
+        torso_rot = data.xmat[self._torso]
+        zx, zy, zz = float(torso_rot[2]), float(torso_rot[5]), float(torso_rot[8])  # the torso's z axis
+        tilt = np.array([math.atan2(-zy, zz), math.atan2(zx, zz)])
         return StateEstimate(
             time_s=float(data.time),
             com_in_world=com,
@@ -202,7 +236,7 @@ class StateEstimator:
             linear_momentum_in_world=linear,
             angular_momentum_about_com_in_world=angular,
             angular_momentum_rate_about_com_in_world=hdot,
-            capture_point_in_world=com[:2] + com_vel[:2] / omega,
+            capture_point_in_world=np.array([cx + float(com_vel[0]) / omega, cy + float(com_vel[1]) / omega]),
             cop_in_world=cop,
             cmp_in_world=cmp,
             ground_reaction_force_in_world=grf,

@@ -201,27 +201,6 @@ class WbcOutput(NamedTuple):
     """Solver iterations."""
 
 
-def _skew_into(out: np.ndarray, r: np.ndarray) -> None:
-    """Write ``skew(r_i)`` for each row of ``r`` (shape ``(P, 3)``) into ``out`` (shape ``(P, 3, 3)``)."""
-    out[:, 0, 1] = -r[:, 2]
-    out[:, 0, 2] = r[:, 1]
-    out[:, 1, 0] = r[:, 2]
-    out[:, 1, 2] = -r[:, 0]
-    out[:, 2, 0] = -r[:, 1]
-    out[:, 2, 1] = r[:, 0]
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors without ``np.cross``'s fixed overhead, shape ``(3,)``."""
-    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
-    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-
-
-def _skew(r: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
 def _orientation_error(rotation_ref: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     """Rotation vector (world axes) taking ``rotation`` to ``rotation_ref``, shape ``(3,)`` in [rad]."""
     return pin.log3(rotation_ref @ rotation.T)
@@ -229,6 +208,10 @@ def _orientation_error(rotation_ref: np.ndarray, rotation: np.ndarray) -> np.nda
 
 class TermsComputer:
     """Computes :class:`DynamicsTerms` with one Pinocchio ``Data`` kept across ticks.
+
+    One ``computeAllTerms`` call gives the mass matrix (full, symmetric), the nonlinear effects, the CoM and
+    its velocity, the joint Jacobians and the joint accelerations at ``qdd = 0`` (the drift); one
+    ``updateFramePlacements`` the frames.
 
     Args:
         model: Pinocchio model with a free-flyer root.
@@ -247,87 +230,195 @@ class TermsComputer:
             valid = ", ".join(f.name for f in model.frames)
             raise ValueError(f"frames {missing} not in the Pinocchio model (frames: {valid})")
         self.frame_ids = {key: model.getFrameId(name) for key, name in frames.items()}
+        self._frames = tuple(self.frame_ids.items())
         self.damping = np.zeros(model.nv) if joint_damping is None else np.asarray(joint_damping, dtype=float)
-        self._zero = np.zeros(model.nv)
-        self._iu = np.triu_indices(model.nv, 1)
 
     def compute(self, q: np.ndarray, v: np.ndarray) -> DynamicsTerms:
         """Terms at configuration ``q`` (shape ``(nq,)``) and velocity ``v`` (shape ``(nv,)``)."""
         model, data = self.model, self.data
-        M = pin.crba(model, data, q).copy()
-        M[self._iu[1], self._iu[0]] = M[self._iu]
-        h = pin.nonLinearEffects(model, data, q, v) + self.damping * v
-        com = pin.centerOfMass(model, data, q, v).copy()
-        vcom = data.vcom[0].copy()
-        pin.computeJointJacobians(model, data, q)
-        pin.forwardKinematics(model, data, q, v, self._zero)
+        pin.computeAllTerms(model, data, q, v)  # M (both triangles), nle, com, vcom, J, a(qdd = 0)
         pin.updateFramePlacements(model, data)
+        M = data.M.copy()
+        h = data.nle + self.damping * v
+        com = data.com[0].copy()
+        vcom = data.vcom[0].copy()
         rot, pos, jac, drift, vel = {}, {}, {}, {}, {}
-        for key, fid in self.frame_ids.items():
-            placement = data.oMf[fid]
-            rot[key] = placement.rotation.copy()
-            pos[key] = placement.translation.copy()
+        oMf = data.oMf
+        for key, fid in self._frames:
+            homogeneous = oMf[fid].homogeneous  # a fresh (4, 4) array
+            rot[key] = homogeneous[:3, :3]
+            pos[key] = homogeneous[:3, 3]
             J = pin.getFrameJacobian(model, data, fid, _LWA)
             jac[key] = J
-            acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
-            drift[key] = np.concatenate([acc.linear, acc.angular])
+            drift[key] = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
             vel[key] = J @ v
         return DynamicsTerms(M, h, com, vcom, rot, pos, jac, drift, vel)
 
 
+#: ``-skew(r)`` as (row, column, component of r, sign) entries: the nonzero pattern written per tick
+_NEG_SKEW = (
+    (0, 1, 2, 1.0),
+    (0, 2, 1, -1.0),
+    (1, 0, 2, -1.0),
+    (1, 2, 0, 1.0),
+    (2, 0, 1, 1.0),
+    (2, 1, 0, -1.0),
+)
+_SKEW_COMPONENT = np.array([e[2] for e in _NEG_SKEW])
+_SKEW_SIGN = np.array([e[3] for e in _NEG_SKEW])
+
+
 class _Layout:
-    """Preallocated arrays for one contact configuration (sizes fixed while it holds)."""
+    """Preallocated arrays for one contact configuration (sizes fixed while it holds).
+
+    Besides the QP matrices it holds the constant parts of the per-tick blocks:
+
+    - ``E`` (``3 P + contact rows``, ``6 k``), ``k`` stance feet: ``E @ [J_1; ...; J_k]`` gives at once the
+      transposed contact map ``-force_scale G^T`` (rows ``[I, -skew(p_i - o_f)]`` of each point, scaled)
+      and the stance-foot acceleration rows (``[I, -skew(c_f - o_f)]`` for the contact centre ``c_f``,
+      ``[0, I]`` for an area's rotation, ``[0, basis]`` for a line's);
+    - ``WT`` (``3 P``, 6): the points' wrench about the CoM, transposed (rows ``[I, -skew(p_i - com)]``);
+    - the task-row stack of the acceleration cost and its weights.
+    """
 
     def __init__(
         self,
         nv: int,
         contacts: tuple[FootContact, ...],
-        force_scale: float,
+        swing_side: str | None,
+        with_flywheel: bool,
+        gains: WholeBodyGains,
         friction: float,
-        margin: float,
-        fz_max: float,
     ):
+        force_scale = gains.force_scale
         self.nv = nv
         self.na = nv - 6
+        self.k = len(contacts)
         self.counts = [len(c.points_in_world) for c in contacts]
         self.p_total = int(sum(self.counts))
-        self.n = nv + 3 * self.p_total
+        p = self.p_total
+        self.n = nv + 3 * p
         self.rows = [6 if c.kind == "area" else 5 if c.kind == "line" else 3 for c in contacts]
         self.n_eq = 6 + sum(self.rows)
-        self.n_in = 2 * self.na + 5 * self.p_total
+        self.n_in = 2 * self.na + 5 * p
         self.A = np.zeros((self.n_eq, self.n))
         self.b = np.zeros(self.n_eq)
         self.C = np.zeros((self.n_in, self.n))
-        self.l = np.full(self.n_in, -np.inf)
-        self.u = np.full(self.n_in, np.inf)
+        # lower and upper bounds as the two rows of one array: pairs of rows are written in one call
+        self.lu = np.empty((2, self.n_in))
+        self.lu[0] = -np.inf
+        self.lu[1] = np.inf
+        self.l = self.lu[0]
+        self.u = self.lu[1]
         # friction pyramid (world z normal) and normal-force bounds: constant rows on the force block
-        mu = friction * margin / np.sqrt(2.0)
+        mu = friction * gains.friction_margin / np.sqrt(2.0)
         pyramid = np.array(
             [[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu], [0.0, 0.0, 1.0]]
         )
-        p = self.p_total
         block = np.kron(np.eye(p), pyramid) * force_scale
         self.C[self.na : 2 * self.na, 6:nv] = np.eye(self.na)
         self.C[2 * self.na :, nv:] = block
         lower = np.tile([-np.inf, -np.inf, -np.inf, -np.inf, 0.0], p)
-        upper = np.tile([0.0, 0.0, 0.0, 0.0, fz_max], p)
+        upper = np.tile([0.0, 0.0, 0.0, 0.0, gains.fz_max], p)
         self.l[2 * self.na :] = lower
         self.u[2 * self.na :] = upper
         self.H = np.zeros((self.n, self.n))
         self.g = np.zeros(self.n)
-        self.skew = np.zeros((max(p, 1), 3, 3))
-        self.wrench = np.zeros((6, 3 * p))
-        self.wrench[0:3, :] = np.tile(np.eye(3), p)
-        self.G = np.zeros((nv, 3 * p))
-        self.foot_wrench = []
-        for count in self.counts:
-            wf = np.zeros((6, 3 * count))
-            wf[0:3, :] = np.tile(np.eye(3), count)
-            self.foot_wrench.append(wf)
+        self.H_flat = self.H.reshape(-1)  # 1-D views: fancy indexing on them is cheaper than ``.flat``
+        diagonal = np.arange(self.n) * (self.n + 1)  # flat indices of H's diagonal
+        self.diag_qq = diagonal[:nv]
+        self.diag_ff = diagonal[nv:]
+        # ---- contact map and stance-foot acceleration rows: E @ J_stack
+        n_con = sum(self.rows)
+        self.E = np.zeros((3 * p + n_con, 6 * self.k))
+        # rows of E whose -skew part is written per tick: one per point (scaled), one per foot centre
+        point_entries: list[tuple[int, int, float]] = []  # (E row, E column, scale) of each -skew block
+        centre_entries: list[tuple[int, int, float]] = []
+        start = 0
+        row = 3 * p
+        self.line_rows: dict[int, tuple[int, int]] = {}  # per line foot: (E row, E column) of its basis
+        for f, (c, count) in enumerate(zip(contacts, self.counts, strict=True)):
+            col = 6 * f
+            for i in range(start, start + count):
+                self.E[3 * i : 3 * i + 3, col : col + 3] = -force_scale * np.eye(3)
+                point_entries.append((3 * i, col + 3, -force_scale))
+            start += count
+            self.E[row : row + 3, col : col + 3] = np.eye(3)
+            centre_entries.append((row, col + 3, 1.0))
+            if c.kind == "area":
+                self.E[row + 3 : row + 6, col + 3 : col + 6] = np.eye(3)
+            elif c.kind == "line":
+                self.line_rows[f] = (row + 3, col + 3)
+            row += 6 if c.kind == "area" else 5 if c.kind == "line" else 3
+        ncol = self.E.shape[1]
+        entries = point_entries + centre_entries  # the order of skew_points: points, then foot centres
+        self.E_skew_index = np.array(
+            [[(r0 + e[0]) * ncol + c0 + e[1] for e in _NEG_SKEW] for r0, c0, _ in entries]
+        )  # (P + k, 6)
+        self.E_skew_sign = np.array([sc for _, _, sc in entries])[:, None] * _SKEW_SIGN[None, :]  # (P + k, 6)
+        self.skew_points = np.zeros((p + self.k, 3))  # points, then the foot centres (relative)
+        self.points = np.zeros((p, 3))
+        # per point its foot (0/1 rows, (P, k)), and the per-foot mean of the points ((k, P))
+        self.point_of_foot = np.zeros((p, self.k))
+        self.foot_mean = np.zeros((self.k, p))
+        start = 0
+        for f, count in enumerate(self.counts):
+            self.point_of_foot[start : start + count, f] = 1.0
+            self.foot_mean[f, start : start + count] = 1.0 / count
+            start += count
+        self.E_flat = self.E.reshape(-1)
+        self.J_stack = np.zeros((6 * self.k, nv))
+        # ---- centroidal wrench of the point forces about the CoM (transposed)
+        self.WT = np.zeros((3 * p, 6))
+        for i in range(p):
+            self.WT[3 * i : 3 * i + 3, 0:3] = np.eye(3)
+        self.WT_flat = self.WT.reshape(-1)
+        self.WT_skew_index = np.array(
+            [[(3 * i + e[0]) * 6 + 3 + e[1] for e in _NEG_SKEW] for i in range(p)]
+        )  # (P, 6)
+        # ---- acceleration task rows: lifted foot (6), free rotations of line (1) / point (3) stance feet,
+        # torso orientation (3), flywheel consistency (2)
+        n_task = 6 if swing_side is not None else 0
+        for c in contacts:
+            n_task += 0 if c.kind == "area" else 1 if c.kind == "line" else 3
+        self.torso_row = n_task
+        n_task += 3
+        self.with_flywheel = with_flywheel
+        if with_flywheel:
+            n_task += 2
+        self.Jt = np.zeros((n_task, nv))
+        self.bt = np.zeros(n_task)
+        weights = []
+        if swing_side is not None:
+            weights += [gains.w_swing] * 6
+        for c in contacts:
+            if c.kind == "line":
+                weights += [gains.w_stance_rotation]
+            elif c.kind == "point":
+                weights += [gains.w_stance_rotation] * 3
+        weights += [gains.w_torso_tilt, gains.w_torso_tilt, gains.w_torso_yaw]
+        if with_flywheel:
+            weights += [gains.w_flywheel] * 2
+        self.wt = np.array(weights)
+        kds = []
+        if swing_side is not None:
+            kds += [gains.swing_kd] * 6
+        for c in contacts:
+            if c.kind == "line":
+                kds += [gains.stance_rotation_kd]
+            elif c.kind == "point":
+                kds += [gains.stance_rotation_kd] * 3
+        kds += [gains.torso_kd] * 3
+        if with_flywheel:
+            kds += [gains.flywheel_rate_kd] * 2
+        self.task_kd = np.array(kds)
 
 
 class WholeBodyQpBuilder:
     """Builds :class:`WbcProblem` from the terms, the contacts and the balance command (no solving here).
+
+    Everything is written into the preallocated arrays of the contact configuration's :class:`_Layout`
+    (the returned problem's arrays are those buffers: they change at the next build).
 
     Args:
         nv: velocity dimension (Pinocchio).
@@ -365,13 +456,28 @@ class WholeBodyQpBuilder:
         rng = np.asarray(joint_range, dtype=float)
         self.q_lower = rng[:, 0] + gains.limit_margin_rad
         self.q_upper = rng[:, 1] - gains.limit_margin_rad
+        self._q_limits = np.array([self.q_lower, self.q_upper])  # (2, na)
+        # clipping is monotone: the clipped bounds stay ordered where the range is
+        self._limits_ordered = bool(np.all(self.q_lower <= self.q_upper))
         self.mass = float(mass_kg)
         self.torque_lower = np.asarray(torque_lower, dtype=float)
         self.torque_upper = np.asarray(torque_upper, dtype=float)
+        self._torque_limits = np.array([self.torque_lower, self.torque_upper])  # (2, na)
         self.friction = float(friction)
         self.gains = gains
         posture_w = np.where(np.asarray(leg_dofs, dtype=bool), gains.w_posture_legs, gains.w_posture_upper)
         self.posture_weight = posture_w
+        # constant diagonal of the acceleration Hessian: posture weights (joints) plus the regularisation
+        self._qdd_diagonal = np.full(nv, gains.w_qdd_reg)
+        self._qdd_diagonal[6:] += posture_w
+        self._posture_kp_w = posture_w * gains.posture_kp
+        self._posture_kd_w = posture_w * gains.posture_kd
+        self._with_flywheel = self.flywheel_inertia is not None and gains.w_flywheel > 0.0
+        self._inertia_xy = (
+            (float(self.flywheel_inertia[0]), float(self.flywheel_inertia[1]))
+            if self._with_flywheel
+            else None
+        )
         self._layouts: dict[tuple, _Layout] = {}
         self._wrench_weight_scaled = gains.force_scale * np.array(
             [
@@ -383,14 +489,16 @@ class WholeBodyQpBuilder:
                 gains.w_torque_z,
             ]
         )
+        self._target = np.zeros(6)
+        self._wrench_weight_hessian = gains.force_scale * self._wrench_weight_scaled
+        self._wrench_weight_gradient_xyz = tuple((-self._wrench_weight_scaled).tolist())
 
-    def layout(self, contacts: tuple[FootContact, ...]) -> _Layout:
+    def layout(self, contacts: tuple[FootContact, ...], swing_side: str | None = None) -> _Layout:
         """Return the preallocated layout of a contact configuration (created on first use)."""
-        key = tuple((c.side, c.kind, len(c.points_in_world)) for c in contacts)
+        key = (swing_side, *((c.side, c.kind, len(c.points_in_world)) for c in contacts))
         layout = self._layouts.get(key)
         if layout is None:
-            g = self.gains
-            layout = _Layout(self.nv, contacts, g.force_scale, self.friction, g.friction_margin, g.fz_max)
+            layout = _Layout(self.nv, contacts, swing_side, self._with_flywheel, self.gains, self.friction)
             self._layouts[key] = layout
         return layout
 
@@ -420,146 +528,187 @@ class WholeBodyQpBuilder:
         """
         g = self.gains
         nv, fs = self.nv, g.force_scale
-        lay = self.layout(contacts)
+        lay = self.layout(contacts, swing_side)
         A, b, C, H, gvec = lay.A, lay.b, lay.C, lay.H, lay.g
-        na = lay.na
+        na, p_total = lay.na, lay.p_total
+        M, h = terms.M, terms.h
         com = terms.com_in_world
-        points = np.concatenate([c.points_in_world for c in contacts], axis=0)  # (P, 3)
+        frame_jacobian = terms.frame_jacobian
+        frame_drift = terms.frame_drift
+        frame_velocity = terms.frame_velocity
+        frame_position = terms.frame_position
 
-        # ---- contact map G (nv, 3P) and the stance-foot acceleration rows, one pass per foot
-        # G_foot = J^T W_foot with W_foot = [I I ..; skew(r_1) skew(r_2) ..], the point forces' wrench
-        A[:6, :nv] = terms.M[:6]
-        b[:6] = -terms.h[:6]
-        G = lay.G
+        # ---- dynamics rows: floating base (equalities) and joint torques (inequalities)
+        # tau = M_j qdd + h_j - G_j f in [lower, upper]
+        A[:6, :nv] = M[:6]
+        np.negative(h[:6], out=b[:6])
+        C[:na, :nv] = M[6:]
+        h_j = h[6:]
+        lu = lay.lu
+        np.subtract(self._torque_limits, h_j, out=lu[:, :na])
+
+        # ---- contact map G and the stance-foot acceleration rows: one product E @ [J_1; ...; J_k]
+        # r: the points (then the foot centres) relative to their foot's sole origin, shape (P + k, 3)
+        r = lay.skew_points
+        if lay.k == 1:
+            c0 = contacts[0]
+            points = c0.points_in_world
+            origin = frame_position[c0.side]
+            np.subtract(points, origin, out=r[:p_total])
+            if p_total > 1:
+                np.subtract(np.add.reduce(points, axis=0) / p_total, origin, out=r[p_total])
+            else:
+                r[p_total] = r[0]
+            J_stack = frame_jacobian[c0.side]
+        else:
+            points = np.concatenate([c.points_in_world for c in contacts], axis=0, out=lay.points)
+            origins = np.array([frame_position[c.side] for c in contacts])  # (k, 3)
+            np.subtract(points, lay.point_of_foot @ origins, out=r[:p_total])
+            np.subtract(lay.foot_mean @ points, origins, out=r[p_total:])  # the foot centres
+            J_stack = np.concatenate([frame_jacobian[c.side] for c in contacts], axis=0, out=lay.J_stack)
+        E = lay.E
+        lay.E_flat[lay.E_skew_index] = r[:, _SKEW_COMPONENT] * lay.E_skew_sign
+        for f, (e_row, e_col) in lay.line_rows.items():
+            E[e_row : e_row + 2, e_col : e_col + 3] = _complement(contacts[f].free_axis_in_world)
+        EJ = E @ J_stack  # (3 P + contact rows, nv)
+        GT = EJ[: 3 * p_total]  # -fs G^T
+        A[:6, nv:] = GT[:, :6].T
+        C[:na, nv:] = GT[:, 6:].T
+        A[6:, :nv] = EJ[3 * p_total :]
+        # right-hand sides: zero acceleration of the contact centre (and the constrained rotations)
         kd = g.contact_kd
         row = 6
-        start = 0
-        for c, count, k, Wf in zip(contacts, lay.counts, lay.rows, lay.foot_wrench, strict=True):
-            side = c.side
-            J = terms.frame_jacobian[side]
-            origin = terms.frame_position[side]
-            sk = lay.skew[:count]
-            _skew_into(sk, c.points_in_world - origin)
-            Wf[3:6].reshape(3, count, 3)[:] = sk.transpose(1, 0, 2)
-            G[:, 3 * start : 3 * (start + count)] = J.T @ Wf
-            start += count
-            drift = terms.frame_drift[side]
-            vel = terms.frame_velocity[side]
-            w = vel[3:]
-            r = c.points_in_world.mean(axis=0) - origin
-            A[row : row + 3, :nv] = J[:3] - _skew(r) @ J[3:]
-            wr = _cross(w, r)
-            b[row : row + 3] = -(drift[:3] + _cross(drift[3:], r) + _cross(w, wr)) - kd * (vel[:3] + wr)
+        for f, c in enumerate(contacts):
+            drift = frame_drift[c.side].tolist()
+            vel = frame_velocity[c.side].tolist()
+            rx, ry, rz = r[p_total + f].tolist()
+            wx, wy, wz = vel[3], vel[4], vel[5]
+            ax, ay, az = drift[3], drift[4], drift[5]
+            # w x r, then w x (w x r) and drift_ang x r
+            qx, qy, qz = wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx
+            b[row : row + 3] = (
+                -(drift[0] + (ay * rz - az * ry) + (wy * qz - wz * qy)) - kd * (vel[0] + qx),
+                -(drift[1] + (az * rx - ax * rz) + (wz * qx - wx * qz)) - kd * (vel[1] + qy),
+                -(drift[2] + (ax * ry - ay * rx) + (wx * qy - wy * qx)) - kd * (vel[2] + qz),
+            )
             if c.kind == "area":
-                A[row + 3 : row + 6, :nv] = J[3:]
-                b[row + 3 : row + 6] = -drift[3:] - kd * w
+                b[row + 3 : row + 6] = (-ax - kd * wx, -ay - kd * wy, -az - kd * wz)
             elif c.kind == "line":
-                basis = _complement(c.free_axis_in_world)  # (2, 3)
-                A[row + 3 : row + 5, :nv] = basis @ J[3:]
-                b[row + 3 : row + 5] = basis @ (-drift[3:] - kd * w)
-            row += k
-        A[:6, nv:] = -fs * G[:6]
+                basis = _complement(c.free_axis_in_world)
+                b[row + 3 : row + 5] = basis @ np.array([-ax - kd * wx, -ay - kd * wy, -az - kd * wz])
+            row += 6 if c.kind == "area" else 5 if c.kind == "line" else 3
 
-        # ---- inequalities: torques tau = M_j qdd + h_j - G_j f in [lower, upper]
-        C[:na, :nv] = terms.M[6:]
-        C[:na, nv:] = -fs * G[6:]
-        lay.l[:na] = self.torque_lower - terms.h[6:]
-        lay.u[:na] = self.torque_upper - terms.h[6:]
         # joint limits: q + v T + qdd T^2 / 2 inside the range (bounded demand, lower <= upper always)
         T = g.limit_horizon_s
         pred = q[7:] + v[6:] * T
-        scale = 2.0 / (T * T)
-        lo = np.clip((self.q_lower - pred) * scale, -g.limit_qdd_max, g.limit_qdd_max)
-        hi = np.clip((self.q_upper - pred) * scale, -g.limit_qdd_max, g.limit_qdd_max)
-        lay.l[na : 2 * na] = np.minimum(lo, hi)
-        lay.u[na : 2 * na] = np.maximum(hi, lo)
+        bounds = lu[:, na : 2 * na]
+        np.subtract(self._q_limits, pred, out=bounds)
+        bounds *= 2.0 / (T * T)
+        np.minimum(bounds, g.limit_qdd_max, out=bounds)
+        np.maximum(bounds, -g.limit_qdd_max, out=bounds)
+        if not self._limits_ordered:
+            low = np.minimum(bounds[0], bounds[1])
+            bounds[1] = np.maximum(bounds[0], bounds[1])
+            bounds[0] = low
 
         # ---- cost on the forces: centroidal wrench
+        cz = float(com[2])
         fz_des = self.mass * (
             GRAVITY_MPS2
-            + g.com_height_kp * (targets.frame_position["com"][2] - com[2])
-            - g.com_height_kd * terms.com_velocity_in_world[2]
+            + g.com_height_kp * (float(targets.frame_position["com"][2]) - cz)
+            - g.com_height_kd * float(terms.com_velocity_in_world[2])
         )
         fz_des = max(fz_des, 0.1 * self.mass * GRAVITY_MPS2)
         torque = np.asarray(command.flywheel_torque_ref, dtype=float)
-        cop = np.asarray(command.cop_ref_in_world, dtype=float)
-        cmp = np.array([cop[0] + torque[1] / fz_des, cop[1] - torque[0] / fz_des])
-        ground_z = float(points[:, 2].mean())
-        height = max(com[2] - ground_z, 0.1)
-        f_des = np.array([fz_des * (com[0] - cmp[0]) / height, fz_des * (com[1] - cmp[1]) / height, fz_des])
-        hdot_des = np.array([torque[0], torque[1], -g.yaw_momentum_kd * float(angular_momentum[2])])
-        W = lay.wrench
-        sk = lay.skew[: lay.p_total]
-        _skew_into(sk, points - com)
-        W[3:6, :] = sk.transpose(1, 0, 2).reshape(3, 3 * lay.p_total)
-        target = np.concatenate([f_des, hdot_des])
-        WtD = W.T * self._wrench_weight_scaled  # (3P, 6): fs * W^T diag(w)
-        Hff = WtD @ W
-        Hff *= fs
-        Hff.flat[:: 3 * lay.p_total + 1] += g.w_force_reg * fs * fs
-        H[nv:, nv:] = Hff
-        gvec[nv:] = -WtD @ target
+        tx, ty = float(torque[0]), float(torque[1])
+        cop = command.cop_ref_in_world
+        cmp_x = float(cop[0]) + ty / fz_des
+        cmp_y = float(cop[1]) - tx / fz_des
+        ground_z = float(np.add.reduce(points[:, 2]) / p_total) if p_total > 1 else float(points[0, 2])
+        height = max(cz - ground_z, 0.1)
+        # the desired wrench [f; Hdot], times -fs diag(w) (the gradient's weights)
+        w0, w1, w2, w3, w4, w5 = self._wrench_weight_gradient_xyz
+        target = self._target
+        target[:] = (
+            w0 * (fz_des * (float(com[0]) - cmp_x) / height),
+            w1 * (fz_des * (float(com[1]) - cmp_y) / height),
+            w2 * fz_des,
+            w3 * tx,
+            w4 * ty,
+            w5 * (-g.yaw_momentum_kd * float(angular_momentum[2])),
+        )
+        WT = lay.WT
+        lay.WT_flat[lay.WT_skew_index] = (points - com)[:, _SKEW_COMPONENT] * _SKEW_SIGN
+        # H_ff = fs^2 W^T diag(w) W + reg, g_f = -fs W^T diag(w) target
+        np.matmul(WT * self._wrench_weight_hessian, WT.T, out=H[nv:, nv:])
+        lay.H_flat[lay.diag_ff] += g.w_force_reg * fs * fs
+        np.matmul(WT, target, out=gvec[nv:])
         # the acceleration / force cross blocks stay zero (set at layout creation)
 
         # ---- cost on the accelerations: stacked task rows (J qdd = a_des - drift) and a diagonal
-        task_rows, task_targets, task_weights = [], [], []
+        # every row's target is  kp e - kd (J v) - drift  with the row's own e, kp, kd (lay.task_kd)
+        Jt = lay.Jt
+        kp_e: list[float] = []
+        drift_rows: list[float] = []
+        row = 0
         if swing_side is not None:
-            J = terms.frame_jacobian[swing_side]
-            vel = terms.frame_velocity[swing_side]
-            e_pos = targets.frame_position[swing_side] - terms.frame_position[swing_side]
+            e_pos = (targets.frame_position[swing_side] - frame_position[swing_side]).tolist()
             e_rot = _orientation_error(targets.frame_rotation[swing_side], terms.frame_rotation[swing_side])
-            a_des = g.swing_kp * np.concatenate([e_pos, e_rot]) - g.swing_kd * vel
-            task_rows.append(J)
-            task_targets.append(a_des - terms.frame_drift[swing_side])
-            task_weights.append(np.full(6, g.w_swing))
+            kp = g.swing_kp
+            kp_e += [kp * e for e in e_pos] + [kp * e for e in e_rot.tolist()]
+            drift_rows += frame_drift[swing_side].tolist()
+            Jt[0:6] = frame_jacobian[swing_side]
+            row = 6
         for c in contacts:
             if c.kind == "area":
                 continue
-            J = terms.frame_jacobian[c.side][3:]
-            drift = terms.frame_drift[c.side][3:]
-            w = terms.frame_velocity[c.side][3:]
+            J = frame_jacobian[c.side][3:]
             e_rot = _orientation_error(targets.frame_rotation[c.side], terms.frame_rotation[c.side])
-            a_des = g.stance_rotation_kp * e_rot - g.stance_rotation_kd * w - drift
+            drift = frame_drift[c.side][3:]
+            kp = g.stance_rotation_kp
             if c.kind == "line":
-                axis = np.asarray(c.free_axis_in_world, dtype=float)[None, :]
-                task_rows.append(axis @ J)
-                task_targets.append(axis @ a_des)
-                task_weights.append(np.array([g.w_stance_rotation]))
+                axis = np.asarray(c.free_axis_in_world, dtype=float)
+                Jt[row] = axis @ J
+                kp_e.append(kp * float(axis @ e_rot))
+                drift_rows.append(float(axis @ drift))
+                row += 1
             else:
-                task_rows.append(J)
-                task_targets.append(a_des)
-                task_weights.append(np.full(3, g.w_stance_rotation))
-        J = terms.frame_jacobian["torso"][3:]
-        w_torso = terms.frame_velocity["torso"][3:]
+                Jt[row : row + 3] = J
+                kp_e += [kp * e for e in e_rot.tolist()]
+                drift_rows += drift.tolist()
+                row += 3
+        J = frame_jacobian["torso"][3:]
+        torso_drift = frame_drift["torso"][3:].tolist()
         e_rot = _orientation_error(targets.frame_rotation["torso"], terms.frame_rotation["torso"])
-        a_des = g.torso_kp * e_rot - g.torso_kd * w_torso
-        task_rows.append(J)
-        task_targets.append(a_des - terms.frame_drift["torso"][3:])
-        task_weights.append(np.array([g.w_torso_tilt, g.w_torso_tilt, g.w_torso_yaw]))
-        if self.flywheel_inertia is not None and g.w_flywheel > 0.0:
-            # the torso turns like the reduced model's flywheel: omega_xy -> H_xy / I, alpha = Hdot / I
-            inertia = self.flywheel_inertia
-            h_xy = np.asarray(angular_momentum, dtype=float)[:2]
-            a_fly = torque / inertia + g.flywheel_rate_kd * (h_xy / inertia - w_torso[:2])
-            task_rows.append(J[:2])
-            task_targets.append(a_fly - terms.frame_drift["torso"][3:5])
-            task_weights.append(np.full(2, g.w_flywheel))
-        Jt = np.concatenate(task_rows, axis=0)
-        bt = np.concatenate(task_targets)
-        wt = np.concatenate(task_weights)
-        JtD = Jt.T * wt
-        H[:nv, :nv] = JtD @ Jt
-        Hqq = H[:nv, :nv]
-        gvec[:nv] = -JtD @ bt
+        kp = g.torso_kp
+        kp_e += [kp * e for e in e_rot.tolist()]
+        drift_rows += torso_drift
+        Jt[row : row + 3] = J
+        if lay.with_flywheel:
+            # the torso turns like the reduced model's flywheel: omega_xy -> H_xy / I, alpha = Hdot / I,
+            # alpha_des = Hdot / I + kd (H / I - omega)
+            ix, iy = self._inertia_xy
+            kd_f = g.flywheel_rate_kd
+            hx, hy = float(angular_momentum[0]), float(angular_momentum[1])
+            kp_e += [tx / ix + kd_f * (hx / ix), ty / iy + kd_f * (hy / iy)]
+            drift_rows += torso_drift[:2]
+            Jt[row + 3 : row + 5] = J[:2]
+        bt = lay.bt
+        np.matmul(Jt, v, out=bt)  # the task rows' velocities
+        bt *= lay.task_kd
+        np.subtract(kp_e, bt, out=bt)
+        bt -= drift_rows
+        JtD = Jt.T * lay.wt
+        np.matmul(JtD, Jt, out=H[:nv, :nv])
+        lay.H_flat[lay.diag_qq] += self._qdd_diagonal
+        gq = gvec[:nv]
+        bt *= -1.0
+        np.matmul(JtD, bt, out=gq)
         # posture: qdd_j = kp (q0 - q) - kd v_j, diagonal
         q_err = targets.posture[7:] - q[7:]
-        post_des = g.posture_kp * q_err - g.posture_kd * v[6:]
-        Hqq.flat[(nv + 1) * 6 :: nv + 1] += self.posture_weight
-        gvec[6:nv] -= self.posture_weight * post_des
-        Hqq.flat[:: nv + 1] += g.w_qdd_reg
+        gq[6:] -= self._posture_kp_w * q_err - self._posture_kd_w * v[6:]
 
-        T = C[:na]
-        torque_map = TorqueMap(T, terms.h[6:])
+        torque_map = TorqueMap(C[:na], h_j)
         return WbcProblem(H, gvec, A, b, C, lay.l, lay.u), torque_map
 
 
@@ -629,6 +778,9 @@ class WholeBodyLayer:
         self.solves = 0
         self.last_problem: WbcProblem | None = None
         self.last_solve_us = 0.0
+        #: time of the last tick's Pinocchio terms / QP assembly, in [us]
+        self.last_terms_us = 0.0
+        self.last_build_us = 0.0
 
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         """Take the current posture, feet and torso as the references; forget the solver state."""
@@ -656,21 +808,26 @@ class WholeBodyLayer:
             raise RuntimeError("WholeBodyLayer.step before reset")
         start = time.perf_counter()
         terms = self.terms.compute(q, v)
+        built = time.perf_counter()
         problem, torque_map = self.builder.build(
             terms, v, q, contacts, command, self.targets, angular_momentum, swing_side
         )
+        self.last_terms_us = (built - start) * 1e6
+        self.last_build_us = (time.perf_counter() - built) * 1e6
         self.last_problem = problem
         solution = self.workspace.solve(problem)
         self.last_solve_us = solution.solve_us
         self.solves += 1
-        p_total = sum(len(c.points_in_world) for c in contacts)
+        p_total = (problem.H.shape[0] - self.nv) // 3
         if solution.ok:
-            tau = torque_map.T @ solution.x + torque_map.t
-            ok = bool(np.all(np.isfinite(tau)))
+            tau = torque_map.T @ solution.x
+            tau += torque_map.t
+            ok = bool(np.isfinite(tau).all())
         else:
             ok = False
         if ok:
-            tau = np.clip(tau, self.builder.torque_lower, self.builder.torque_upper)
+            np.maximum(tau, self.builder.torque_lower, out=tau)  # clip to the limits
+            np.minimum(tau, self.builder.torque_upper, out=tau)
             self.last_tau = tau
             qdd = solution.x[: self.nv]
             forces = solution.x[self.nv :].reshape(p_total, 3) * self.gains.force_scale

@@ -134,4 +134,4 @@ class ProxQpWorkspace:
             _LOG.warning("whole-body QP raised: %s", exc)
             self.reset()
             return np.zeros(dims[0]), False, 0
-        return x, ok and bool(np.all(np.isfinite(x))), iterations
+        return x, ok and bool(np.isfinite(x).all()), iterations

@@ -21,7 +21,6 @@ static torques (a placeholder that ignores the balance command); ``mode="wbc"`` 
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 
@@ -45,11 +44,6 @@ _LOG = logging.getLogger(__name__)
 LINE_WIDTH_M = 0.004  # a beam strip narrower than this is modelled as a line contact
 STRIP_WIDTH_USED = 0.5  # fraction of the beam strip's width the planned contact forces may use
 EDGE_MARGIN_M = 0.01  # planned contact points lie this far inside the sole / strip edges
-
-
-def _rotation_angle(rotation: np.ndarray) -> float:
-    """Angle of a rotation matrix, in [rad]."""
-    return float(math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(rotation) - 1.0)))))
 
 
 class MujocoPlant:
@@ -120,13 +114,25 @@ class MujocoPlant:
         self._swing = self.scene.swing_sides[0] if self.scene.swing_sides else None
         self._act_dof = np.array([m.jnt_dofadr[m.actuator_trnid[a, 0]] for a in range(m.nu)], dtype=int)
         self._gear = m.actuator_gear[:, 0].copy()
+        self._act_index = self._act_dof - 6  # actuated-joint index (Pinocchio's v[6:] order) per actuator
         self._hip_qadr = np.array([m.joint(rb.hip_pitch_joint(s)).qposadr[0] for s in rb.SIDES], dtype=int)
         self._terrain = np.zeros(m.ngeom, dtype=bool)
         self._terrain[list(self.scene.terrain_geom_ids)] = True
         self._allowed = np.zeros(m.ngeom, dtype=bool)
         self._allowed[[self.scene.sole_geom_ids[s] for s in self._stance]] = True
         self._allowed |= self._terrain
+        self._terrain_set = frozenset(np.flatnonzero(self._terrain).tolist())
+        self._allowed_set = frozenset(np.flatnonzero(self._allowed).tolist())
         self._sole_geom = {s: self.scene.sole_geom_ids[s] for s in rb.SIDES}
+        # sole bottom corners (sole geom frame) EDGE_MARGIN_M inside the edges, shape (4, 3) per side
+        corner_signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+        self._inner_corners = {}
+        for s in rb.SIDES:
+            half = m.geom_size[self._sole_geom[s]]
+            inner = np.zeros((4, 3))
+            inner[:, :2] = corner_signs * (half[:2] - EDGE_MARGIN_M)
+            inner[:, 2] = -half[2]
+            self._inner_corners[s] = inner
         self._foot_body = {s: self.scene.foot_body_ids[s] for s in rb.SIDES}
         self._sole_site = {s: self.scene.sole_site_ids[s] for s in rb.SIDES}
         self._support_geom = self.scene.support_geom_id
@@ -181,6 +187,8 @@ class MujocoPlant:
         self._qpos0 = d.qpos.copy()
         self._sole_pos0 = {s: d.site_xpos[self._sole_site[s]].copy() for s in self._stance}
         self._sole_rot0 = {s: d.site_xmat[self._sole_site[s]].reshape(3, 3).copy() for s in self._stance}
+        self._sole_xy0 = {s: tuple(self._sole_pos0[s][:2].tolist()) for s in self._stance}
+        self._sole_rot0_flat = {s: self._sole_rot0[s].ravel().tolist() for s in self._stance}
         self._time = 0.0
         mujoco.mj_step1(m, d)
         if self._wbc is not None:
@@ -239,14 +247,10 @@ class MujocoPlant:
                     corners[:, 2] = top
                     out.append(FootContact(s, "area", corners))
             else:
-                corners = self.tracker.sole_corners_in_world(d, g)
-                centre = corners.mean(axis=0)
-                rel = corners - centre
-                # pull each corner in by EDGE_MARGIN_M along both sole axes (a CoP on an edge tips the foot)
+                # the sole's bottom corners pulled in by EDGE_MARGIN_M along both sole axes (a CoP on an
+                # edge tips the foot): fixed points in the sole frame
                 R = d.geom_xmat[g].reshape(3, 3)
-                local = rel @ R
-                local[:, :2] -= np.sign(local[:, :2]) * EDGE_MARGIN_M
-                out.append(FootContact(s, "area", centre + local @ R.T))
+                out.append(FootContact(s, "area", d.geom_xpos[g] + self._inner_corners[s] @ R.T))
         return tuple(out)
 
     def _control(self, command: BalanceCommand) -> tuple[float | None, bool]:
@@ -266,8 +270,8 @@ class MujocoPlant:
         momentum = np.asarray(est.angular_momentum_about_com_in_world) if est is not None else np.zeros(3)
         contacts = self._contacts if self._contacts is not None else self.believed_contacts()
         out = self._wbc.step(self._q, self._v, contacts, command, momentum, self._swing)
-        ctrl = out.tau[self._act_dof - 6] / self._gear
-        if not np.all(np.isfinite(ctrl)):  # never send NaN to MuJoCo
+        ctrl = out.tau[self._act_index] / self._gear
+        if not np.isfinite(ctrl).all():  # never send NaN to MuJoCo
             ctrl = np.zeros(m.nu)
         d.ctrl[:] = ctrl
         return out.total_us, out.fallback
@@ -279,21 +283,27 @@ class MujocoPlant:
         dt = m.opt.timestep
         push_sum = np.zeros(3)
         failure = None
+        pushed = False
+        if not pushes:
+            d.xfrc_applied[self._root] = 0.0
         for k in range(self.substeps):
             if k > 0:
                 mujoco.mj_step1(m, d)
-            force = push_force_at(pushes, self._time + 0.5 * dt)
-            if force.any():
-                com = d.subtree_com[self._root]
-                d.xfrc_applied[self._root, :3] = force
-                d.xfrc_applied[self._root, 3:] = np.cross(com - d.xipos[self._root], force)
-            else:
-                d.xfrc_applied[self._root] = 0.0
-            push_sum += force
+            if pushes:
+                force = push_force_at(pushes, self._time + 0.5 * dt)
+                if force.any():
+                    com = d.subtree_com[self._root]
+                    d.xfrc_applied[self._root, :3] = force
+                    d.xfrc_applied[self._root, 3:] = np.cross(com - d.xipos[self._root], force)
+                    pushed = True
+                else:
+                    d.xfrc_applied[self._root] = 0.0
+                push_sum += force
             mujoco.mj_step2(m, d)
             self._time += dt
-        d.xfrc_applied[self._root] = 0.0
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        if pushed:
+            d.xfrc_applied[self._root] = 0.0
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             failure = "NaN in the MuJoCo state"
         mujoco.mj_step1(m, d)
         push_avg = push_sum / self.substeps
@@ -317,31 +327,32 @@ class MujocoPlant:
         if self._noise_std > 0.0:
             sensordata = self.data.sensordata
             sensordata[self._noise_idx] += self._rng.normal(0.0, self._noise_std, len(self._noise_idx))
-        estimate = self.estimator.estimate(self.data, push if self.oracle else None)
         # the contacts of this state, for the estimate's support and the next control tick's QP
-        self._contacts = self.believed_contacts()
+        self._contacts = contacts = self.believed_contacts()
+        support = None
         if self.support_from_geometry:
-            points = np.concatenate([c.points_in_world for c in self._contacts], axis=0)[:, :2]
-            key = np.round(points, 4)
-            changed = key.shape != self._geom_key.shape or bool(np.any(key != self._geom_key))
+            if len(contacts) == 1:
+                points = contacts[0].points_in_world[:, :2]
+            else:
+                points = np.concatenate([c.points_in_world for c in contacts], axis=0)[:, :2]
+            key = points.round(4)
+            changed = key.shape != self._geom_key.shape or not (key == self._geom_key).all()
             if self._geom_support is None or changed:
                 self._geom_key = key
                 self._geom_support = SupportPolygon(small_convex_hull(points), self.scene.support_height_m)
-            estimate = dataclasses.replace(estimate, support=self._geom_support)
-        return estimate
+            support = self._geom_support
+        return self.estimator.estimate(self.data, push if self.oracle else None, support)
 
     def _illegal_contact(self) -> str | None:
         d = self.data
         n = d.ncon
         if n == 0:
             return None
-        geom = d.contact.geom[:n]
-        t0 = self._terrain[geom[:, 0]]
-        t1 = self._terrain[geom[:, 1]]
-        other = np.where(t0, geom[:, 1], np.where(t1, geom[:, 0], -1))
-        bad = other[(other >= 0) & ~self._allowed[np.maximum(other, 0)]]
-        if len(bad):
-            return self.model.geom(int(bad[0])).name
+        terrain, allowed = self._terrain_set, self._allowed_set
+        for g0, g1 in d.contact.geom[:n].tolist():
+            other = g1 if g0 in terrain else g0 if g1 in terrain else -1
+            if other >= 0 and other not in allowed:
+                return self.model.geom(other).name
         return None
 
     def _sample(
@@ -353,17 +364,22 @@ class MujocoPlant:
         failure: str | None,
     ) -> PlantSample:
         d = self.data
-        torso = d.xmat[self._torso].reshape(3, 3)
         slip, tilt = 0.0, 0.0
+        site_xpos, site_xmat = d.site_xpos, d.site_xmat
         for s in self._stance:
             site = self._sole_site[s]
-            slip = max(slip, float(np.linalg.norm(d.site_xpos[site][:2] - self._sole_pos0[s][:2])))
-            tilt = max(tilt, _rotation_angle(self._sole_rot0[s].T @ d.site_xmat[site].reshape(3, 3)))
+            x, y = site_xpos[site][:2].tolist()
+            x0, y0 = self._sole_xy0[s]
+            slip = max(slip, math.hypot(x - x0, y - y0))
+            # angle of R0^T R: trace(R0^T R) is the sum of the elementwise products
+            trace = sum(a * b for a, b in zip(self._sole_rot0_flat[s], site_xmat[site].tolist(), strict=True))
+            tilt = max(tilt, float(math.acos(max(-1.0, min(1.0, 0.5 * (trace - 1.0))))))
+        torso_zz = float(d.xmat[self._torso][8])
         return PlantSample(
             estimate=estimate,
             push_force_in_world=push,
-            hip_pitch_rad=d.qpos[self._hip_qadr].copy(),
-            torso_tilt_rad=float(math.acos(max(-1.0, min(1.0, torso[2, 2])))),
+            hip_pitch_rad=d.qpos[self._hip_qadr],  # fancy indexing: a copy
+            torso_tilt_rad=float(math.acos(max(-1.0, min(1.0, torso_zz)))),
             flywheel_angle_rad=np.asarray(estimate.torso_tilt_in_world).copy(),
             stance_foot_slip_m=slip,
             stance_foot_tilt_rad=tilt,
