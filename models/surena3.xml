@@ -14,7 +14,7 @@
   only, ctrlrange = the joint's torque limit; no <include>, <frame> or equality constraints.
   Contact: every robot geom has contype 2 / conaffinity 1 and every terrain geom contype 1 / conaffinity 2,
   so robot-robot pairs never collide while any robot geom that reaches the terrain does (a fall is physical;
-  the verdict flags non-sole contacts). margin 0, elliptic cones, impratio 10, solref 0.02 (>= 2 timesteps).
+  the verdict flags non-sole contacts). margin 0, elliptic cones, impratio 10, solref 0.01 (>= 2 timesteps; stiffer than 0.02, which let a single stance foot creep 2 cm on the rock).
   Sensors: 6-axis force/torque at each ankle (site <side>_ankle_ft in the foot body, 6 cm above the sole),
   pelvis IMU (orientation, gyro, accelerometer).
   -->
@@ -22,7 +22,7 @@
   <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <size memory="8M"/>
   <default>
-    <geom contype="2" conaffinity="1" condim="3" margin="0" friction="1 0.005 0.0001" solref="0.02 1" rgba="0.7 0.72 0.75 1"/>
+    <geom contype="2" conaffinity="1" condim="3" margin="0" friction="1 0.005 0.0001" solref="0.01 1" rgba="0.7 0.72 0.75 1"/>
     <joint limited="true"/>
     <motor ctrllimited="true"/>
     <site group="3"/>

@@ -416,7 +416,8 @@ def parameter_table(model: mujoco.MjModel | None = None) -> list[tuple[str, str,
         (
             "contact",
             f"cone {_cone_name(model)}, impratio {model.opt.impratio:g}",
-            "margin 0; solref 0.02 s (>= 2 timesteps)",
+            f"margin 0; sole solref {model.geom_solref[model.geom(sole_geom('left')).id][0]:g} s "
+            f"(>= 2 timesteps)",
         ),
     ]
     for j in range(model.njnt):

@@ -11,6 +11,6 @@
   <worldbody>
     <light name="sun" pos="0 -1 4" dir="0 0.25 -1" directional="true" diffuse="0.8 0.8 0.8"/>
     <geom name="floor" type="plane" size="6 6 0.1" material="grid" contype="1" conaffinity="2" condim="3"
-          margin="0" friction="1 0.005 0.0001" solref="0.02 1"/>
+          margin="0" friction="1 0.005 0.0001" solref="0.01 1"/>
   </worldbody>
 </mujoco>

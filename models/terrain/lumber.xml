@@ -11,8 +11,8 @@
   <worldbody>
     <light name="sun" pos="0 -1 4" dir="0 0.25 -1" directional="true" diffuse="0.8 0.8 0.8"/>
     <geom name="floor" type="plane" size="6 6 0.1" material="grid" contype="1" conaffinity="2" condim="3"
-          margin="0" friction="1 0.005 0.0001" solref="0.02 1"/>
+          margin="0" friction="1 0.005 0.0001" solref="0.01 1"/>
     <geom name="beam" type="box" size="0.5 0.01 0.05" pos="0 0 0.05" rgba="0.62 0.45 0.25 1" contype="1"
-          conaffinity="2" condim="3" margin="0" friction="1 0.005 0.0001" solref="0.02 1"/>
+          conaffinity="2" condim="3" margin="0" friction="1 0.005 0.0001" solref="0.01 1"/>
   </worldbody>
 </mujoco>

@@ -12,10 +12,10 @@
   <worldbody>
     <light name="sun" pos="0 -1 4" dir="0 0.25 -1" directional="true" diffuse="0.8 0.8 0.8"/>
     <geom name="floor" type="plane" size="6 6 0.1" material="grid" contype="1" conaffinity="2" condim="3"
-          margin="0" friction="1 0.005 0.0001" solref="0.02 1"/>
+          margin="0" friction="1 0.005 0.0001" solref="0.01 1"/>
     <geom name="rock" type="sphere" size="0.02" pos="0 0 0.08" rgba="0.45 0.42 0.4 1" contype="1"
-          conaffinity="2" condim="6" margin="0" friction="1 0.005 0.0001" solref="0.02 1"/>
+          conaffinity="2" condim="6" margin="0" friction="1 0.005 0.0001" solref="0.01 1"/>
     <geom name="rock_post" type="cylinder" size="0.012 0.04" pos="0 0 0.04" rgba="0.4 0.38 0.36 1"
-          contype="1" conaffinity="2" condim="3" margin="0" friction="1 0.005 0.0001" solref="0.02 1"/>
+          contype="1" conaffinity="2" condim="3" margin="0" friction="1 0.005 0.0001" solref="0.01 1"/>
   </worldbody>
 </mujoco>
