@@ -1,0 +1,143 @@
+"""`surena-sim stress` end to end on the fast lipm plant: outputs, backends, kill and resume."""
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from surena_sim.cli import main
+from surena_sim.stress.report import CSV_COLUMNS
+
+LIPM = ["--set", 'sim.plant="lipm"']
+ROCK = ["stress", "paper-rock", "--controller", "cp_cmp", *LIPM, "--no-progress"]
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def cli(*args: str, **kw) -> subprocess.CompletedProcess:
+    env = {**os.environ, "SURENA_NO_PROGRESS": "1"}
+    return subprocess.run(
+        [sys.executable, "-m", "surena_sim", *args], capture_output=True, text=True, env=env, **kw
+    )
+
+
+def test_outputs_have_the_contract_columns_and_bound(tmp_path) -> None:
+    out = tmp_path / "sweep"
+    code = main([*ROCK, "--angles", "0,90", "--tolerance", "25", "--backend", "serial", "--out", str(out)])
+    assert code == 0
+    rows = read_csv(out / "stress.csv")
+    assert tuple(rows[0].keys()) == CSV_COLUMNS
+    assert [float(r["angle_deg"]) for r in rows] == [0.0, 90.0]
+    data = json.loads((out / "stress.json").read_text())
+    for row, d in zip(rows, data["directions"], strict=True):
+        force, bound = d["max_force_N"], d["bound_force_N"]
+        assert float(row["max_force_N"]) == pytest.approx(force, abs=1e-3)
+        assert float(row["ratio"]) == pytest.approx(force / bound, abs=1e-4)
+        assert float(row["impulse_Ns"]) == pytest.approx(force * 0.05, abs=1e-3)
+        assert int(row["runs"]) == len(d["history"])
+        # the search really bracketed the answer: recovered at max_force, failed within a tolerance above
+        failed_above = [h["force_N"] for h in d["history"] if not h["recovered"] and h["force_N"] > force]
+        assert any(h["recovered"] and h["force_N"] == force for h in d["history"]) or force == 0.0
+        assert min(failed_above) - force <= 25.0
+    assert data["bound"]["torque_limit_Nm"] > 0 and data["bound"]["support_kind"] == "point"
+    # on a point contact along an axis the bound is the flywheel's alone: F = m w^2 d_fw / (1 - exp(-w dt))
+    r = data["bound"]["robot"]
+    w = math.sqrt(r["gravity_mps2"] / r["com_height_m"])
+    for d in data["directions"]:
+        inertia = r["flywheel_inertia_kgm2"][1 if d["angle_deg"] == 0.0 else 0]
+        t1 = math.sqrt(r["flywheel_angle_limit_rad"] * inertia / r["torque_limit_Nm"])
+        d_fw = r["torque_limit_Nm"] / (r["mass_kg"] * r["gravity_mps2"]) * (1 - math.exp(-w * t1)) ** 2
+        expected = r["mass_kg"] * w**2 * d_fw / (1 - math.exp(-w * 0.05))
+        assert d["bound_force_N"] == pytest.approx(expected, rel=1e-6)
+        assert d["bound_ankle_only_N"] == 0.0
+    assert set(data) >= {"settings", "bound", "directions", "versions"}
+    assert (out / "stress.png").stat().st_size > 10_000
+
+
+def test_dask_cluster_gives_the_serial_answer(tmp_path) -> None:
+    from dask.distributed import Client, LocalCluster
+
+    from surena_sim.runner import resolve_scenario
+    from surena_sim.stress.backends import DaskBackend, SerialBackend
+    from surena_sim.stress.report import csv_text
+    from surena_sim.stress.sweep import StressSettings, run_sweep
+
+    scenario = resolve_scenario("paper-rock", "cp_cmp", ['sim.plant="lipm"'])
+    settings = StressSettings(controller="cp_cmp", angles_deg=(45.0, 200.0), tolerance_N=40.0)
+    serial = run_sweep(scenario, settings, out_dir=tmp_path / "s", backend=SerialBackend(), progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            dask = run_sweep(
+                scenario, settings, out_dir=tmp_path / "d", backend=DaskBackend(client=client), progress=False
+            )
+    assert csv_text(dask.directions) == csv_text(serial.directions)
+    assert [r.force_N for d in dask.directions for r in d.records] == [
+        r.force_N for d in serial.directions for r in d.records
+    ]
+
+
+def test_sigkill_then_resume_loses_and_redoes_nothing(tmp_path) -> None:
+    args = [*ROCK, "--angles", "0,90,225", "--tolerance", "20", "--backend", "serial"]
+    reference = cli(*args, "--out", str(tmp_path / "ref"))
+    assert reference.returncode == 0, reference.stderr
+    out = tmp_path / "killed"
+    env = {**os.environ, "SURENA_NO_PROGRESS": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "surena_sim", *args, "--out", str(out)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    journal = out / "journal.jsonl"
+    deadline = time.monotonic() + 120
+    done_before = 0
+    while time.monotonic() < deadline:
+        if journal.exists():
+            done_before = len(journal.read_text().splitlines()) - 1
+            if done_before >= 5:
+                break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert done_before >= 5, "the sweep never got going"
+    assert not (out / "stress.csv").exists(), "killed too late: the sweep had finished"
+    journaled = len(journal.read_text().splitlines()) - 1
+
+    resumed = cli(*args, "--out", str(out), "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    assert (out / "stress.csv").read_text() == (tmp_path / "ref" / "stress.csv").read_text()
+    data = json.loads((out / "stress.json").read_text())
+    ref = json.loads((tmp_path / "ref" / "stress.json").read_text())
+    assert data["runs_reused"] == journaled
+    assert data["runs_executed"] + data["runs_reused"] == ref["runs_executed"]
+    keys = [
+        (r["angle_deg"], r["push_duration_s"], r["force_N"])
+        for r in map(json.loads, journal.read_text().splitlines()[1:])
+    ]
+    assert len(keys) == len(set(keys)) == ref["runs_executed"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--angles", "north"], "--angles"),
+        (["--resume", "--out", "/nonexistent/nowhere"], "--resume"),
+        (["--controller", "no_such_controller"], "no_such_controller"),
+        (["--backend", "dask"], "--scheduler"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(extra, message, capsys) -> None:
+    args = ["stress", "paper-rock", *LIPM, "--no-progress", *extra]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
