@@ -18,7 +18,7 @@ SUBCOMMANDS = ("run", "stress", "list", "bench", "model")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand registered."""
+    """Build the argument parser with every subcommand registered."""
     parser = argparse.ArgumentParser(prog="surena-sim", description="Humanoid push-recovery bench.")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="{" + ",".join(SUBCOMMANDS) + "}")

@@ -28,6 +28,7 @@ class RobotParams:
         torque_limit_Nm: largest flywheel torque the upper body can produce, in [N m].
         foot_length_m, foot_width_m: sole size, in [m].
         gravity_mps2: gravity magnitude, in [m/s^2].
+
     """
 
     mass_kg: float
@@ -41,7 +42,7 @@ class RobotParams:
 
     @classmethod
     def table_i(cls) -> RobotParams:
-        """The paper's Table I values (for tests and the abstract model without a robot file)."""
+        """Return the paper's Table I values (for tests and the abstract model without a robot file)."""
         return cls(mass_kg=98.0, com_height_m=0.75)
 
     @property
@@ -65,6 +66,7 @@ class FootWrench:
         sole_in_world: sole centre (site ``<side>_sole``), shape ``(3,)`` in [m].
         cop_in_world: the foot's CoP on its sole plane, shape ``(2,)`` in [m]; NaN without load.
         in_contact: whether the foot carries load (normal force above a threshold).
+
     """
 
     force_in_world: np.ndarray
@@ -96,6 +98,7 @@ class StateEstimate:
         foot_wrenches: measured wrench per foot in contact, keyed ``"left"`` / ``"right"``.
         push_force_true_in_world: the true external push, shape ``(3,)`` in [N]; set only for
             controllers in an explicitly labelled oracle mode, ``None`` otherwise.
+
     """
 
     time_s: float

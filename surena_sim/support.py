@@ -22,6 +22,7 @@ def convex_hull(points_in_world: np.ndarray) -> np.ndarray:
 
     Returns:
         Hull vertices counter-clockwise, shape ``(K, 2)``; K = 1 or 2 for degenerate sets.
+
     """
     pts = np.unique(np.round(np.asarray(points_in_world, dtype=float).reshape(-1, 2), 9), axis=0)
     if len(pts) == 0:
@@ -60,6 +61,7 @@ class SupportPolygon:
     Attributes:
         vertices_in_world: counter-clockwise vertices, shape ``(K, 2)`` in [m].
         height_m: ground height of the contact, in [m] (z of the contact points).
+
     """
 
     vertices_in_world: np.ndarray

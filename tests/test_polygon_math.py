@@ -58,7 +58,9 @@ def test_hull_contains_its_points_and_is_convex(points):
         assert poly.distance_outside(p) <= 1e-7
     if len(hull) >= 3:
         edges = np.roll(hull, -1, axis=0) - hull
-        cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        cross = (
+            edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        )
         assert np.all(cross > 0)  # counter-clockwise and strictly convex
 
 

@@ -1,4 +1,4 @@
-"""A near-level stance sole keeps its whole footprint as support even when MuJoCo reports only some corners."""
+"""A near-level stance sole keeps its footprint as support even when MuJoCo reports only some corners."""
 
 import mujoco
 import numpy as np

@@ -78,7 +78,7 @@ class AxisLimits:
 
     """
 
-    torque_Nm: float = 190.0  # noqa: N815 - unit suffix
+    torque_Nm: float = 190.0
     angle_rad: float = 1.5
 
 

@@ -30,6 +30,7 @@ class PlantSample:
         wbc_solve_us: whole-body QP solve time of this period, in [us] (``None`` without one).
         wbc_fallback: whether the whole-body layer fell back to its last good torques this period.
         qpos: MuJoCo generalized positions for rendering, shape ``(nq,)`` (``None`` on the lipm plant).
+
     """
 
     estimate: StateEstimate
@@ -54,6 +55,7 @@ class Plant(Protocol):
         robot: the reduced-model parameters of the robot it simulates.
         control_period_s: how much simulated time one ``step`` advances, in [s].
         nominal_com_height_m: CoM height at the start, in [m] (for the verdict).
+
     """
 
     name: str

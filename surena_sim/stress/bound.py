@@ -129,14 +129,14 @@ class CapturabilityBound:
     com_height_m: float
     gravity_mps2: float
     omega_radps: float
-    torque_limit_Nm: float  # noqa: N815 - unit suffix
+    torque_limit_Nm: float
     angle_limit_rad: float
     inertia_kgm2: tuple[float, float]
     flywheel_margin_m: tuple[float, float]
     support_margin_m: float
     total_margin_m: float
-    max_force_N: float  # noqa: N815 - unit suffix
-    max_impulse_Ns: float  # noqa: N815 - unit suffix
+    max_force_N: float
+    max_impulse_Ns: float
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON dict of every field."""
