@@ -3,7 +3,9 @@
 One closed-loop run on the ``lipm`` plant (a push on the rock, the point contact that uses the hip on both
 axes) records every QP the controller solves. The ``n_solves`` consecutive QPs per axis from the push on
 are then solved again, in the same order and on the same data: by a fresh warm-started ProxQP workspace
-(the controller's configuration: ``update`` + ``WARM_START_WITH_PREVIOUS_RESULT``), and cold by quadprog
+(the controller's configuration: ``update`` + ``WARM_START_WITH_PREVIOUS_RESULT``; ``proxqp_warm`` is the
+solver alone, ``proxqp_warm_polished`` adds the active-set polish the controller applies so that its results
+do not depend on proxsuite's buffer alignment), and cold by quadprog
 and daqp (both active-set solvers; optional test dependencies, reported as missing if absent). Times are
 wall-clock per QP (one axis), in microseconds.
 """
@@ -133,24 +135,27 @@ def run_mpc_benchmark(n_solves: int = 300, repeats: int = 3) -> dict[str, Any]:
         n_before = round(1.0 / p.resolve_period)  # solves before the push (one per resolve period)
         first_push_solve = n_before
         seq = qps[n_before : n_before + n_solves]
-        # ProxQP warm: replay the sequence through a fresh workspace, exactly as the controller does
-        best = np.full(len(seq), np.inf)
-        fallbacks = 0
-        for _ in range(repeats):
-            ws = ProxQpWorkspace(
-                seq[0].n, len(seq[0].b), len(seq[0].l), eps_abs=p.eps_abs, max_iter=p.max_iter
-            )
-            for k, d in enumerate(qps[:n_before] + seq):
-                t0 = time.perf_counter()
-                res = ws.solve(d)
-                dt = (time.perf_counter() - t0) * 1e6
-                if k >= n_before:
-                    best[k - n_before] = min(best[k - n_before], dt)
-                    fallbacks += res.fallback != "none"
-        out["solvers"].setdefault("proxqp_warm", {})[f"axis_{'xy'[axis]}"] = {
-            **_stats(list(best)),
-            "fallbacks": fallbacks // repeats,
-        }
+        # ProxQP warm: replay the sequence through a fresh workspace, exactly as the controller does; once
+        # with the active-set polish the controller applies for reproducibility, once without (the solver)
+        for key, polish in (("proxqp_warm", False), ("proxqp_warm_polished", True)):
+            best = np.full(len(seq), np.inf)
+            fallbacks = 0
+            for _ in range(repeats):
+                ws = ProxQpWorkspace(
+                    seq[0].n, len(seq[0].b), len(seq[0].l), eps_abs=p.eps_abs, max_iter=p.max_iter
+                )
+                ws.use_polish = polish
+                for k, d in enumerate(qps[:n_before] + seq):
+                    t0 = time.perf_counter()
+                    res = ws.solve(d)
+                    dt = (time.perf_counter() - t0) * 1e6
+                    if k >= n_before:
+                        best[k - n_before] = min(best[k - n_before], dt)
+                        fallbacks += res.fallback != "none"
+            out["solvers"].setdefault(key, {})[f"axis_{'xy'[axis]}"] = {
+                **_stats(list(best)),
+                "fallbacks": fallbacks // repeats,
+            }
         for name, solve in solvers.items():
             if solve is None:
                 out["solvers"][name] = "not installed"
@@ -164,14 +169,17 @@ def run_mpc_benchmark(n_solves: int = 300, repeats: int = 3) -> dict[str, Any]:
                     t_best = min(t_best, (time.perf_counter() - t0) * 1e6)
                 times.append(t_best)
             out["solvers"].setdefault(name, {})[f"axis_{'xy'[axis]}"] = _stats(times)
-    ratios = {}
-    for axis in ("axis_x", "axis_y"):
-        cold = [
-            v[axis]["median"] for k, v in out["solvers"].items() if k != "proxqp_warm" and isinstance(v, dict)
-        ]
-        if cold:
-            ratios[axis] = out["solvers"]["proxqp_warm"][axis]["median"] / min(cold)
-    out["proxqp_warm_over_best_cold_median"] = ratios
+    for key in ("proxqp_warm", "proxqp_warm_polished"):
+        ratios = {}
+        for axis in ("axis_x", "axis_y"):
+            cold = [
+                v[axis]["median"]
+                for k, v in out["solvers"].items()
+                if not k.startswith("proxqp") and isinstance(v, dict)
+            ]
+            if cold:
+                ratios[axis] = out["solvers"][key][axis]["median"] / min(cold)
+        out[f"{key}_over_best_cold_median"] = ratios
     out["first_push_solve_index"] = first_push_solve
     return out
 
