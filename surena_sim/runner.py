@@ -331,11 +331,15 @@ def simulate(
                 rec.stopped_early = "plant failure"
                 break
             z = row[_COM.start + 2]
-            if not math.isfinite(
-                float(np.add.reduce(row[_COM.start : _CP.stop]) + np.add.reduce(row[_COP.start : _CMP.stop]))
-            ):
+            if not math.isfinite(float(np.add.reduce(row[_COM.start : _CP.stop]))):
                 rec.nan_state = verdict_mod.TimedEvent(time_s, "NaN in state")
                 rec.stopped_early = "NaN in state"
+                break
+            if not math.isfinite(float(np.add.reduce(row[_COP.start : _CMP.stop]))):
+                # the state is finite but no sole carries load: the CoP (and CMP) are undefined
+                what = "fell: no load on the stance sole (CoP undefined)"
+                rec.nan_state = verdict_mod.TimedEvent(time_s, what)
+                rec.stopped_early = what
                 break
             if z < fallen_z:
                 rec.stopped_early = f"fell: CoM below {FALLEN_COM_FRACTION:g} x nominal height"

@@ -147,7 +147,7 @@ def judge(inputs: VerdictInputs) -> Verdict:
     if inputs.plant_failure is not None:
         add("no_plant_failure", inputs.plant_failure.time_s, inputs.plant_failure.what)
     if inputs.nan_state is not None:
-        add("finite_state", inputs.nan_state.time_s, "NaN in state")
+        add("finite_state", inputs.nan_state.time_s, inputs.nan_state.what)
 
     nominal = float(inputs.nominal_com_height_m)
     height = np.asarray(inputs.com_height_m, dtype=float)

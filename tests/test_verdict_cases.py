@@ -64,7 +64,7 @@ CASES = [
         {"plant_failure": TimedEvent(1.2, "flywheel past its limit")},
         "flywheel past its limit",
     ),
-    ("finite_state", {"nan_state": TimedEvent(2.0, "NaN")}, "NaN in state"),
+    ("finite_state", {"nan_state": TimedEvent(2.0, "NaN in state")}, "NaN in state"),
     ("final_cp_error", {"cp_error_m": _spike(0.0, 0.05, 6.5)}, "CP error 0.050 m at the end"),
     ("final_com_speed", {"com_speed_mps": _spike(0.0, 0.06, 6.9)}, "CoM speed 0.060 m/s at the end"),
     ("final_torso_tilt", {"torso_tilt_rad": _spike(0.0, 0.15, 5.0)}, "torso tilt 0.150 rad at the end"),
