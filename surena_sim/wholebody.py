@@ -388,30 +388,19 @@ class _Layout:
             n_task += 2
         self.Jt = np.zeros((n_task, nv))
         self.bt = np.zeros(n_task)
-        weights = []
+        # (weight, derivative gain, rows) of each task block, in the row order of Jt
+        blocks = []
         if swing_side is not None:
-            weights += [gains.w_swing] * 6
+            blocks.append((gains.w_swing, gains.swing_kd, 6))
         for c in contacts:
-            if c.kind == "line":
-                weights += [gains.w_stance_rotation]
-            elif c.kind == "point":
-                weights += [gains.w_stance_rotation] * 3
-        weights += [gains.w_torso_tilt, gains.w_torso_tilt, gains.w_torso_yaw]
+            if c.kind in ("line", "point"):
+                rows = 1 if c.kind == "line" else 3
+                blocks.append((gains.w_stance_rotation, gains.stance_rotation_kd, rows))
+        blocks += [(gains.w_torso_tilt, gains.torso_kd, 2), (gains.w_torso_yaw, gains.torso_kd, 1)]
         if with_flywheel:
-            weights += [gains.w_flywheel] * 2
-        self.wt = np.array(weights)
-        kds = []
-        if swing_side is not None:
-            kds += [gains.swing_kd] * 6
-        for c in contacts:
-            if c.kind == "line":
-                kds += [gains.stance_rotation_kd]
-            elif c.kind == "point":
-                kds += [gains.stance_rotation_kd] * 3
-        kds += [gains.torso_kd] * 3
-        if with_flywheel:
-            kds += [gains.flywheel_rate_kd] * 2
-        self.task_kd = np.array(kds)
+            blocks.append((gains.w_flywheel, gains.flywheel_rate_kd, 2))
+        self.wt = np.array([w for w, _, rows in blocks for _ in range(rows)], dtype=float)
+        self.task_kd = np.array([kd for _, kd, rows in blocks for _ in range(rows)], dtype=float)
 
 
 class WholeBodyQpBuilder:
