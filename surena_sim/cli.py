@@ -27,10 +27,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class _ArgumentError(SurenaError):
-    pass
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``surena-sim`` program; returns its exit code."""
     parser = build_parser()

@@ -68,9 +68,3 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write UTF-8 ``text`` to ``path`` atomically; returns the path."""
     return atomic_write_bytes(path, text.encode("utf-8"))
-
-
-write_text_atomic = atomic_write_text
-"""Alias of :func:`atomic_write_text`."""
-write_bytes_atomic = atomic_write_bytes
-"""Alias of :func:`atomic_write_bytes`."""
