@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import types
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -145,6 +146,12 @@ def validate_params(params_type: type, params: Mapping[str, Any], owner: str) ->
 
 
 def _coerce(hint: Any, value: Any, key: str) -> Any:
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if value is None and len(args) < len(typing.get_args(hint)):
+            return None
+        if len(args) == 1:
+            return _coerce(args[0], value, key)
     if hint is bool:
         if not isinstance(value, bool):
             raise ControllerError(f"{key}: must be a boolean, got {value!r}")

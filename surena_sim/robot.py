@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from surena_sim.errors import ModelError
+from surena_sim.flywheel import FlywheelLimits
 from surena_sim.paths import robot_xml
 from surena_sim.state import GRAVITY_MPS2, RobotParams
 
@@ -345,6 +346,62 @@ def model_facts(model: mujoco.MjModel | None = None) -> ModelFacts:
     )
 
 
+PAPER_TORQUE_LIMIT_NM = 190.0
+"""The paper's flywheel torque limit (Table I), in [N m]: a cap on the per-axis limits from the motors."""
+
+PAPER_ANGLE_LIMIT_RAD = 1.5
+"""The paper's hip limit, in [rad]: the largest lean of the upper body, whatever its direction (a disc)."""
+
+_FLYWHEEL_AXES = (("hip_roll", "waist_roll"), ("hip_pitch", "waist_pitch"))
+"""Per world axis (x: roll, y: pitch): the stance-leg hip joint and the waist joint tilting the upper body."""
+
+
+def flywheel_limits(
+    model: mujoco.MjModel,
+    stance_sides: tuple[str, ...] = SIDES,
+    torque_cap_Nm: float = PAPER_TORQUE_LIMIT_NM,
+    angle_cap_rad: float = PAPER_ANGLE_LIMIT_RAD,
+) -> FlywheelLimits:
+    """Flywheel limits per world axis, derived from the robot's joint ranges and torque limits.
+
+    The upper body turns as a flywheel about the stance hip(s): about x through hip roll and waist roll, about
+    y through hip pitch and waist pitch. Per axis:
+
+    - torque: the smallest stance-hip motor limit about that axis (the hip carries the whole upper body),
+      capped at ``torque_cap_Nm`` (the paper's 190 N m); a **box** (roll and pitch motors are independent);
+    - angle: the range left from keyframe ``stand`` to the nearer joint limit, hip plus waist, for the
+      tighter stance leg, capped at ``angle_cap_rad`` (the paper's 1.5 rad); a **disc** (the paper's limit is
+      the lean of one rigid upper body, which cannot lean the full angle in pitch and in roll at once).
+
+    Args:
+        model: the robot model (joints ``{side}_hip_roll`` ... and keyframe ``stand``).
+        stance_sides: the legs that carry the robot.
+        torque_cap_Nm: the cap on the torque limits, in [N m].
+        angle_cap_rad: the cap on the angle limits, in [rad].
+
+    """
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, STAND_KEY)
+    qpos0 = model.key_qpos[key] if key >= 0 else model.qpos0
+    torque, angle = [], []
+    for hip, waist in _FLYWHEEL_AXES:
+        taus, ranges = [torque_cap_Nm], []
+        w = model.joint(waist)
+        lo, hi = w.range
+        q = qpos0[w.qposadr[0]]
+        waist_range = min(hi - q, q - lo)
+        for side in stance_sides:
+            j = model.joint(f"{side}_{hip}")
+            act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{side}_{hip}")
+            if act >= 0:
+                taus.append(float(model.actuator_ctrlrange[act][1] * model.actuator_gear[act][0]))
+            lo, hi = j.range
+            q = qpos0[j.qposadr[0]]
+            ranges.append(min(hi - q, q - lo) + waist_range)
+        torque.append(float(min(taus)))
+        angle.append(float(min(angle_cap_rad, *ranges)))
+    return FlywheelLimits(torque_Nm=(torque[0], torque[1]), angle_rad=(angle[0], angle[1]))
+
+
 def robot_params(model_or_scene: object | None = None, torque_limit_Nm: float = 190.0) -> RobotParams:
     """Reduced-model parameters measured from a robot model or a :class:`~surena_sim.scene.Scene`.
 
@@ -356,7 +413,7 @@ def robot_params(model_or_scene: object | None = None, torque_limit_Nm: float = 
 
     Returns:
         RobotParams with mass, CoM height, flywheel inertia = trunk + arms about the whole-body CoM (world x,
-        y), foot size, and gravity from the model.
+        y), foot size, gravity, and the flywheel limits (:func:`flywheel_limits`) from the model.
 
     """
     scene = model_or_scene if hasattr(model_or_scene, "robot_model") else None
@@ -376,6 +433,8 @@ def robot_params(model_or_scene: object | None = None, torque_limit_Nm: float = 
         total = upper_body_inertia(scene.model, data).total_kgm2
         model = scene.model
     g = float(np.linalg.norm(model.opt.gravity)) or GRAVITY_MPS2
+    stance = scene.stance_sides if scene is not None else SIDES
+    limits = flywheel_limits(getattr(scene, "robot_model", model), stance, torque_cap_Nm=torque_limit_Nm)
     return RobotParams(
         mass_kg=facts.mass_kg,
         com_height_m=com_height,
@@ -384,6 +443,7 @@ def robot_params(model_or_scene: object | None = None, torque_limit_Nm: float = 
         foot_length_m=facts.foot_length_m,
         foot_width_m=facts.foot_width_m,
         gravity_mps2=g,
+        flywheel_limits=limits,
     )
 
 

@@ -530,6 +530,8 @@ def summarize(scenario: Scenario, controller_name: str, plant_name: str, rec: Re
         "failure_time_s": result.failure_time_s,
         "judged": bool(result.judged),
         "checks": result.checks,
+        "failed_check": result.failed_check,
+        "limit": result.limit,
         "stopped_early": rec.stopped_early,
         "push_impulse_Ns": [float(x) for x in impulse],
         "max_flywheel_torque_Nm": [_nanmax(np.abs(tab[:, _TAU.start + k])) for k in range(2)],

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from surena_sim.flywheel import FlywheelLimits
 from surena_sim.support import SupportPolygon
 
 GRAVITY_MPS2 = 9.81
@@ -24,10 +25,14 @@ class RobotParams:
         com_height_m: nominal CoM height above the support in keyframe ``stand``, in [m].
         flywheel_inertia_kgm2: upper-body ("flywheel") inertia about the x and y axes through the CoM,
             shape ``(2,)`` in [kg m^2] (Table I: trunk 8 + arms 3).
-        flywheel_angle_limit_rad: largest allowed flywheel (upper-body) rotation, in [rad].
-        torque_limit_Nm: largest flywheel torque the upper body can produce, in [N m].
+        flywheel_angle_limit_rad: largest allowed flywheel (upper-body) rotation, in [rad] (the paper's
+            hip limit; the default of ``flywheel_limits``).
+        torque_limit_Nm: largest flywheel torque the upper body can produce, in [N m] (the default of
+            ``flywheel_limits``).
         foot_length_m, foot_width_m: sole size, in [m].
         gravity_mps2: gravity magnitude, in [m/s^2].
+        flywheel_limits: per-axis torque and angle limits with their shapes (box or disc); ``None``: the
+            scalars above on both axes, torque a box, angle a disc (see :mod:`surena_sim.flywheel`).
 
     """
 
@@ -39,6 +44,17 @@ class RobotParams:
     foot_length_m: float = 0.25
     foot_width_m: float = 0.15
     gravity_mps2: float = GRAVITY_MPS2
+    flywheel_limits: FlywheelLimits | None = None
+
+    @property
+    def flywheel(self) -> FlywheelLimits:
+        """The flywheel's torque and angle limits that the bound, the lipm plant and cp_mpc all apply."""
+        if self.flywheel_limits is not None:
+            return self.flywheel_limits
+        return FlywheelLimits(
+            torque_Nm=(self.torque_limit_Nm, self.torque_limit_Nm),
+            angle_rad=(self.flywheel_angle_limit_rad, self.flywheel_angle_limit_rad),
+        )
 
     @classmethod
     def table_i(cls) -> RobotParams:

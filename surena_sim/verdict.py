@@ -49,6 +49,29 @@ CHECK_NAMES = (
 )
 
 
+LIMIT_NAMES = {name: name.removeprefix("no_") for name in CHECK_NAMES}
+"""The name of each check as a stress map's ``limit`` (``no_illegal_contact`` -> ``illegal_contact``)."""
+
+
+def limit_name(check: str | None, reason: str | None) -> str | None:
+    """Name what limited a failed run, for a stress map's ``limit`` column; ``None`` when nothing failed.
+
+    The name of the first failed check (:data:`LIMIT_NAMES`), made more specific for the two checks that
+    cover several causes: a run stopped early because the robot clearly fell (``fell``), and the lipm plant's
+    flywheel reaching its angle limit (``flywheel_angle``).
+    """
+    if check is None:
+        return None
+    text = (reason or "").lower()
+    if check == "full_duration" and "fell" in text:
+        return "fell"
+    if check == "no_plant_failure" and "angle limit" in text:
+        return "flywheel_angle"
+    if check == "no_plant_failure" and "fell" in text:
+        return "fell"
+    return LIMIT_NAMES.get(check, check)
+
+
 @dataclass(frozen=True)
 class TimedEvent:
     """Something that happened at one time: ``time_s`` in [s] and a short ``what``."""
@@ -107,6 +130,8 @@ class Verdict:
         failure_time_s: when that criterion first failed, in [s] (``None`` when recovered).
         judged: false when the run was too short after its last push to be judged (never recovered then).
         checks: each criterion of ``CHECK_NAMES`` -> passed.
+        failed_check: the criterion of ``failure`` (the first to fail), ``None`` when recovered.
+        limit: :func:`limit_name` of ``failed_check`` (what a stress map reports), ``None`` when recovered.
 
     """
 
@@ -115,6 +140,8 @@ class Verdict:
     failure_time_s: float | None
     judged: bool
     checks: dict[str, bool] = field(default_factory=dict)
+    failed_check: str | None = None
+    limit: str | None = None
 
 
 def _first_true(mask: np.ndarray) -> int | None:
@@ -194,12 +221,12 @@ def judge(inputs: VerdictInputs) -> Verdict:
         or inputs.duration_s - inputs.last_push_end_s >= MIN_TIME_AFTER_PUSH_S - 1e-9
     )
     if failures:
-        time_s, _, _, reason = min(failures)
-        return Verdict(False, reason, float(time_s), judged, checks)
+        time_s, _, check, reason = min(failures)
+        return Verdict(False, reason, float(time_s), judged, checks, check, limit_name(check, reason))
     if not judged:
         after = inputs.duration_s - (inputs.last_push_end_s or 0.0)
         reason = f"not judged: the run ends {after:.2f} s after its last push (< {MIN_TIME_AFTER_PUSH_S:g} s)"
-        return Verdict(False, reason, end_time, False, checks)
+        return Verdict(False, reason, end_time, False, checks, "full_duration", "not_judged")
     return Verdict(True, None, None, True, checks)
 
 

@@ -1,10 +1,12 @@
 """The analytic capturability bound: the paper's numbers, closed-form cases, the oblique combination."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from surena_sim.flywheel import FlywheelLimits
 from surena_sim.state import RobotParams
 from surena_sim.stress.bound import (
     capturability_bound,
@@ -18,6 +20,8 @@ ROBOT = RobotParams.table_i()
 ROCK = SupportPolygon.from_points(np.array([[0.3, -0.1]]))
 FOOT = SupportPolygon.rectangle(np.array([0.3, -0.1]), 0.25, 0.15)
 BEAM = SupportPolygon.from_points(np.array([[0.175, -0.1], [0.425, -0.1]]))
+BOX = FlywheelLimits(angle_shape="box", torque_shape="box")
+ROBOT_BOX = RobotParams(mass_kg=98.0, com_height_m=0.75, flywheel_limits=BOX)
 
 
 def test_paper_numbers():
@@ -62,7 +66,9 @@ def test_torque_zero_gives_the_ankle_only_formula():
 
 
 def test_per_axis_inertia():
-    robot = RobotParams(mass_kg=98.0, com_height_m=0.75, flywheel_inertia_kgm2=(4.0, 11.0))
+    robot = RobotParams(
+        mass_kg=98.0, com_height_m=0.75, flywheel_inertia_kgm2=(4.0, 11.0), flywheel_limits=BOX
+    )
     b = capturability_bound(robot, ROCK, 0.0, 0.05)
     w = robot.omega_radps
     assert b.flywheel_margin_m[0] == pytest.approx(
@@ -93,7 +99,7 @@ def test_oblique_is_the_minkowski_sum_ray():
     rng = np.random.default_rng(0)
     for support, (hx, hy) in ((ROCK, (0.0, 0.0)), (FOOT, (0.125, 0.075)), (BEAM, (0.125, 0.0))):
         for angle in rng.uniform(0, 360, 8):
-            b = capturability_bound(ROBOT, support, angle, 0.05)
+            b = capturability_bound(ROBOT_BOX, support, angle, 0.05)
             u = np.array([math.cos(math.radians(angle)), math.sin(math.radians(angle))])
             ax, ay = hx + b.flywheel_margin_m[0], hy + b.flywheel_margin_m[1]
             expected = min(ax / max(abs(u[0]), 1e-15), ay / max(abs(u[1]), 1e-15))
@@ -124,3 +130,61 @@ def test_result_is_typed_and_serialisable():
         b.max_force_N = 1.0
     d = json.loads(json.dumps(b.to_dict()))
     assert d["angle_deg"] == 45.0 and len(d["flywheel_margin_m"]) == 2 and d["mass_kg"] == 98.0
+
+
+def test_disc_angle_on_a_diagonal_is_the_equal_split():
+    """Point contact, equal inertias and limits, 45 deg: the best split gives each axis theta / sqrt(2)."""
+    robot = RobotParams(mass_kg=98.0, com_height_m=0.75, flywheel_inertia_kgm2=(11.0, 11.0))
+    assert robot.flywheel.angle_shape == "disc" and robot.flywheel.torque_shape == "box"
+    w = robot.omega_radps
+    b = capturability_bound(robot, ROCK, 45.0, 0.05)
+    d = flywheel_cp_margin(190.0, 1.5 / math.sqrt(2.0), 11.0, 98.0, 9.81, w)
+    assert b.total_margin_m == pytest.approx(math.sqrt(2.0) * d, rel=1e-6)
+    assert b.split_deg == pytest.approx(45.0, abs=0.1)
+    # the box lets both axes use the whole 1.5 rad: larger on the diagonal, equal on the axes
+    box = capturability_bound(replace(robot, flywheel_limits=BOX), ROCK, 45.0, 0.05)
+    d_box = flywheel_cp_margin(190.0, 1.5, 11.0, 98.0, 9.81, w)
+    assert box.total_margin_m == pytest.approx(math.sqrt(2.0) * d_box, rel=1e-7)
+    assert box.max_force_N > b.max_force_N
+    for angle in (0.0, 90.0, 180.0, 270.0):
+        assert capturability_bound(robot, ROCK, angle, 0.05).max_force_N == pytest.approx(
+            capturability_bound(replace(robot, flywheel_limits=BOX), ROCK, angle, 0.05).max_force_N, rel=1e-9
+        )
+
+
+def test_disc_torque_and_angle_on_a_diagonal():
+    """Both discs, equal limits: on the diagonal each axis gets tau / sqrt(2) and theta / sqrt(2)."""
+    limits = FlywheelLimits(torque_shape="disc", angle_shape="disc")
+    robot = RobotParams(
+        mass_kg=98.0, com_height_m=0.75, flywheel_inertia_kgm2=(11.0, 11.0), flywheel_limits=limits
+    )
+    w = robot.omega_radps
+    b = capturability_bound(robot, ROCK, 45.0, 0.05)
+    d = flywheel_cp_margin(190.0 / math.sqrt(2), 1.5 / math.sqrt(2.0), 11.0, 98.0, 9.81, w)
+    assert b.total_margin_m == pytest.approx(math.sqrt(2.0) * d, rel=1e-6)
+    # the 1-D formula with the full disc along the push: the same, because the bang-bang scales
+    assert math.sqrt(2.0) * d == pytest.approx(flywheel_cp_margin(190.0, 1.5, 11.0, 98.0, 9.81, w), rel=1e-9)
+
+
+@pytest.mark.parametrize("support", [ROCK, FOOT, BEAM], ids=["rock", "foot", "beam"])
+def test_disc_never_above_box(support):
+    for angle in np.linspace(0.0, 360.0, 17):
+        disc = capturability_bound(ROBOT, support, angle, 0.05).max_force_N
+        box = capturability_bound(ROBOT_BOX, support, angle, 0.05).max_force_N
+        assert disc <= box * (1 + 1e-9)
+
+
+def test_flywheel_limits_from_the_joint_ranges():
+    """surena3: stance hip + waist ranges from `stand` exceed 1.5 rad on both axes; motors exceed 190 N m."""
+    from surena_sim import robot as rb
+
+    model = rb.load_mujoco_model()
+    lim = rb.flywheel_limits(model)
+    assert lim.torque_Nm == (190.0, 190.0) and lim.angle_rad == (1.5, 1.5)
+    assert (lim.torque_shape, lim.angle_shape) == ("box", "disc")
+    # with no cap, the joint ranges and motors themselves: hip roll 0.8 + waist roll 0.8 about x; hip pitch
+    # 1.6 - 0.4618 (flexion side, nearer) + waist pitch 0.8 about y; hip roll 250 N m, hip pitch 300 N m
+    raw = rb.flywheel_limits(model, torque_cap_Nm=1e9, angle_cap_rad=1e9)
+    assert raw.angle_rad[0] == pytest.approx(1.6, abs=1e-6)
+    assert raw.angle_rad[1] == pytest.approx(1.6 - 0.461847589 + 0.8, abs=1e-6)
+    assert raw.torque_Nm == (250.0, 300.0)

@@ -38,7 +38,7 @@ def test_is_a_balance_controller_with_frozen_params():
     assert isinstance(ctl, BalanceController)
     with pytest.raises(AttributeError):
         ctl.params.step = 0.1
-    assert ctl.params.step == 0.05 and ctl.params.horizon == 1.5 and ctl.params.torque_limit == 190.0
+    assert ctl.params.step == 0.05 and ctl.params.horizon == 1.5 and ctl.limits.torque_Nm == (190.0, 190.0)
     assert ctl.params.w_torque_rate == (3.0, 1.0)
     assert len(ctl.steps_s) == 30 and ctl.steps_s.sum() == pytest.approx(1.5)
 

@@ -45,8 +45,9 @@ the re-solve rate; the default 1 kHz matches the control loop).
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -69,12 +70,15 @@ from surena_controllers.cp_mpc.qp import (
 
 from surena_sim.controller import BalanceCommand, BalanceController
 from surena_sim.disturbance import PushEstimator
+from surena_sim.flywheel import SHAPES, FlywheelLimits
 from surena_sim.state import RobotParams, StateEstimate
 
 _LOG = logging.getLogger(__name__)
 
 AXES = ("x", "y")
 SLACK_REPORT_THRESHOLD = 1e-3
+SPLIT_DIRECTION_MIN_M = 0.002
+"""A disc-shaped flywheel limit is re-split once the CP must move farther than this, in [m]."""
 
 
 @dataclass(frozen=True)
@@ -90,8 +94,14 @@ class CpMpcParams:
         step: nominal step ``T``, in [s]; ``N = round(horizon / step)``.
         horizon: prediction horizon, in [s].
         first_step: first step of the geometrically growing steps, in [s] (``= step`` for uniform steps).
-        torque_limit: ``|Hdot|`` bound per axis, in [N m] (0 disables the hip strategy).
-        flywheel_angle_limit: ``|theta|`` bound, in [rad] (default formulation only).
+        torque_limit: ``|Hdot|`` bound, the same on both axes, in [N m] (0 disables the hip strategy);
+            default: the robot's per-axis limits (``robot.flywheel``, derived from its motors, 190 N m cap).
+        flywheel_angle_limit: ``|theta|`` bound, the same on both axes, in [rad] (default formulation only);
+            default: the robot's per-axis limits (``robot.flywheel``, from its joint ranges, 1.5 rad cap).
+        torque_limit_shape, angle_limit_shape: ``"box"`` (each axis on its own) or ``"disc"`` (the magnitude);
+            default: the robot's (torque a box, angle a disc). A disc is split between the two per-axis QPs
+            along the direction the CP must move (``FlywheelLimits.split_along``: the CP error plus the
+            estimated push's CP shift), re-chosen at each solve.
         flywheel_angle_margin: the plan keeps ``|theta| <= flywheel_angle_limit - margin`` at its knots, in
             [rad] (the angle between knots and the push estimate's lag overshoot slightly).
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
@@ -127,8 +137,10 @@ class CpMpcParams:
     step: float = 0.05
     horizon: float = 1.5
     first_step: float = 0.01
-    torque_limit: float = 190.0
-    flywheel_angle_limit: float = 1.5
+    torque_limit: float | None = None
+    flywheel_angle_limit: float | None = None
+    torque_limit_shape: str | None = None
+    angle_limit_shape: str | None = None
     flywheel_angle_margin: float = 0.02
     flywheel_angle_stride: int = 2
     w_cp: tuple[float, float] = (1.0, 1.0)
@@ -150,13 +162,18 @@ class CpMpcParams:
     max_iter: int = 30
 
     def __post_init__(self) -> None:
-        positive = ("rate_hz", "resolve_period", "step", "horizon", "first_step", "flywheel_angle_limit")
+        positive = ("rate_hz", "resolve_period", "step", "horizon", "first_step")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        if self.torque_limit < 0:
+        if self.flywheel_angle_limit is not None and not self.flywheel_angle_limit > 0:
+            raise ValueError(f"flywheel_angle_limit must be > 0, got {self.flywheel_angle_limit}")
+        if self.torque_limit is not None and self.torque_limit < 0:
             raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
-        if not 0 <= self.flywheel_angle_margin < self.flywheel_angle_limit:
+        for name in ("torque_limit_shape", "angle_limit_shape"):
+            if getattr(self, name) not in (None, *SHAPES):
+                raise ValueError(f"{name} must be one of {', '.join(SHAPES)}, got {getattr(self, name)!r}")
+        if not 0 <= self.flywheel_angle_margin < (self.flywheel_angle_limit or math.inf):
             raise ValueError(
                 "flywheel_angle_margin must be in [0, flywheel_angle_limit), "
                 f"got {self.flywheel_angle_margin}"
@@ -198,6 +215,19 @@ class CpMpcParams:
     def n_steps(self) -> int:
         """Horizon length in steps."""
         return round(self.horizon / self.step)
+
+    def flywheel_limits(self, robot: RobotParams) -> FlywheelLimits:
+        """Return the robot's flywheel limits with this controller's overrides applied."""
+        lim = robot.flywheel
+        if self.torque_limit is not None:
+            lim = replace(lim, torque_Nm=(self.torque_limit, self.torque_limit))
+        if self.flywheel_angle_limit is not None:
+            lim = replace(lim, angle_rad=(self.flywheel_angle_limit, self.flywheel_angle_limit))
+        if self.torque_limit_shape is not None:
+            lim = replace(lim, torque_shape=self.torque_limit_shape)
+        if self.angle_limit_shape is not None:
+            lim = replace(lim, angle_shape=self.angle_limit_shape)
+        return lim
 
     def steps_s(self) -> np.ndarray:
         """Step lengths of the horizon, shape ``(N,)`` in [s]."""
@@ -246,6 +276,9 @@ class CpMpcController(BalanceController):
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
         # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
         inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
+        self.limits = p.flywheel_limits(robot)
+        self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
+        self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.axes: list[_AxisSolver] = []
         for i in range(2):
             model = AxisModel(
@@ -270,7 +303,8 @@ class CpMpcController(BalanceController):
                 angle_slack=p.w_angle_slack,
             )
             limits = AxisLimits(
-                torque_Nm=p.torque_limit, angle_rad=p.flywheel_angle_limit - p.flywheel_angle_margin
+                torque_Nm=self._axis_torque[i],
+                angle_rad=max(self._axis_angle[i] - p.flywheel_angle_margin, 1e-3),
             )
             qp = AxisQp(
                 prediction,
@@ -286,6 +320,16 @@ class CpMpcController(BalanceController):
         self.recorded_qps: list[tuple[int, QpData]] = []
         self._reset_counters()
 
+    def _axis_limits(self, direction: np.ndarray | None) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Per CP axis ``(x, y)``: torque and angle limits, the disc-shaped ones split along ``direction``.
+
+        The x CP is moved by the torque about y and the pitch, the y CP by the torque about x and the roll.
+        """
+        if direction is None:
+            direction = np.array([1.0, 1.0])  # before any push: an even split
+        (tau_x, tau_y), (roll, pitch) = self.limits.split_along(direction)
+        return (tau_y, tau_x), (pitch, roll)
+
     def _reset_counters(self) -> None:
         self._t_solve = -np.inf
         self._force_at_solve = np.zeros(3)
@@ -300,6 +344,7 @@ class CpMpcController(BalanceController):
     def reset(self, estimate: StateEstimate) -> None:
         """Start a run: the CoP state at the measured CoP (inside the polygon), no torque, no plan."""
         self._reset_counters()
+        self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.estimator.reset(estimate)
         self._cop = estimate.support.closest_point(np.asarray(estimate.cop_in_world)[:2])
         for ax in self.axes:
@@ -339,7 +384,7 @@ class CpMpcController(BalanceController):
         xi = c + float(estimate.com_velocity_in_world[i]) / omega
         lo, hi = estimate.support.bounds()
         cop = float(np.clip(self._cop[i], lo[i], hi[i]))
-        lim = self.params.torque_limit
+        lim = self._axis_torque[i]
         tau = float(np.clip(self._torque_axis[i], -lim, lim))
         x0 = [c, xi, cop, tau, float(force[i])]
         if self.with_flywheel:
@@ -355,11 +400,20 @@ class CpMpcController(BalanceController):
         support = estimate.support
         lo, hi = support.bounds()
         ref = support.center_in_world
+        if self._split_shapes:
+            self._update_split(estimate, force, ref)
+        margin = self.params.flywheel_angle_margin
         total_us, iters, slack, angle_slack, status = 0.0, 0, 0.0, 0.0, 0
         for ax in self.axes:
             i = ax.index
             x0 = self._axis_state(estimate, i, force)
-            data = ax.qp.build(x0, float(ref[i]), (float(lo[i]), float(hi[i])))
+            data = ax.qp.build(
+                x0,
+                float(ref[i]),
+                (float(lo[i]), float(hi[i])),
+                torque_Nm=self._axis_torque[i],
+                angle_rad=max(self._axis_angle[i] - margin, 1e-3),
+            )
             if self.record_qps:
                 self.recorded_qps.append((i, data))
             result = ax.workspace.solve(data)
@@ -408,6 +462,18 @@ class CpMpcController(BalanceController):
         }
         self.last_diagnostics = diag
         return dict(diag)
+
+    def _update_split(self, estimate: StateEstimate, force: np.ndarray, ref: np.ndarray) -> None:
+        """Re-split the disc-shaped limits along where the CP must move, once that is clear (> 2 mm).
+
+        The direction is the CP error plus the CP shift the estimated push asks for (``F / (m omega^2)``,
+        the CMP offset that would hold it); below ``SPLIT_DIRECTION_MIN_M`` the last split is kept.
+        """
+        omega = self.robot.omega_radps
+        xi = np.asarray(estimate.com_in_world)[:2] + np.asarray(estimate.com_velocity_in_world)[:2] / omega
+        direction = xi - np.asarray(ref)[:2] + np.asarray(force)[:2] / (self.robot.mass_kg * omega**2)
+        if float(np.hypot(direction[0], direction[1])) > SPLIT_DIRECTION_MIN_M:
+            self._axis_torque, self._axis_angle = self._axis_limits(direction)
 
     def _shifted_knots(self, ax: _AxisSolver, dt: float) -> tuple[np.ndarray, np.ndarray]:
         times = self.knot_times_s + dt

@@ -303,18 +303,27 @@ class AxisQp:
         """The scaled Hessian (constant), shape ``(n, n)``."""
         return self._H
 
-    def build(self, x0: np.ndarray, xi_ref: float, cop_bounds: tuple[float, float]) -> QpData:
+    def build(
+        self,
+        x0: np.ndarray,
+        xi_ref: float,
+        cop_bounds: tuple[float, float],
+        torque_Nm: float | None = None,
+        angle_rad: float | None = None,
+    ) -> QpData:
         """Return the scaled QP for the initial state ``x0``.
 
         ``x0`` has shape ``(n_states,)`` (SI); ``xi_ref`` is the CP reference [m] and ``cop_bounds`` the CoP
-        bounds ``(lo, hi)`` [m] of this axis.
+        bounds ``(lo, hi)`` [m] of this axis; ``torque_Nm`` [N m] and ``angle_rad`` [rad] replace the
+        constructor's limits for this solve (a split of a disc-shaped limit; the scaling keeps the
+        constructor's).
         """
         g = self._g_lin.copy()
         g[: self.n_u] += self._g_x @ x0 - self._g_r * xi_ref
         g *= self.D * self.objective_scale
         b = (self.terminal_targets * xi_ref - self._b_x @ x0) / self._a_norm
         lo, hi = cop_bounds
-        tmax = self.limits.torque_Nm
+        tmax = self.limits.torque_Nm if torque_Nm is None else float(torque_Nm)
         l_box, u_box = self._l_box0.copy(), self._u_box0.copy()
         l_box[0 : self.n_u : 2], u_box[0 : self.n_u : 2] = lo, hi
         l_box[1 : self.n_u : 2], u_box[1 : self.n_u : 2] = -tmax, tmax
@@ -324,7 +333,8 @@ class AxisQp:
             fth = self._phi_theta @ x0
             # never ask for less than the current angle (an angle inside the margin would force slack on
             # every knot and stall the return): the bound is relaxed to |theta_0| until the angle is back
-            amax = max(self.limits.angle_rad, abs(float(x0[THETA])) + 1e-3)
+            alim = self.limits.angle_rad if angle_rad is None else float(angle_rad)
+            amax = max(alim, abs(float(x0[THETA])) + 1e-3)
             nk = len(fth)
             l_si = np.concatenate([np.full(nk, -INF), -amax - fth])
             u_si = np.concatenate([amax - fth, np.full(nk, INF)])

@@ -8,14 +8,16 @@ Per horizontal axis, with the CMP ``cmp_x = p_x + Hdot_y / Fz``, ``cmp_y = p_y -
 
 As in the paper's MATLAB model, the command's CoP and flywheel torque are applied directly, held over each
 control period, except that the CoP is clipped to the support polygon (a real foot cannot push outside it)
-and each torque component to ``robot.torque_limit_Nm``. With the CMP and the push constant over a sub-step
+and the torque to the robot's flywheel torque limit (``robot.flywheel``: per axis for a box, scaled along
+its direction for a disc). With the CMP and the push constant over a sub-step
 the CoM motion has a closed form (``cmp + F/(m omega^2) + a e^{omega t} + b e^{-omega t}``), so the
 integration is exact; sub-steps of ``scenario.sim.timestep`` are split at push start and end times, so the
 pushes (``surena_sim.scenario.push_force_at``, only inside their windows) are integrated exactly too.
 
 The flywheel: momentum ``H = [H_x, H_y]`` (about the CoM, world axes) and angle ``theta = [roll, pitch]``,
 inertia ``robot.flywheel_inertia_kgm2`` per axis. Failures (``PlantSample.failure``): a flywheel angle past
-``robot.flywheel_angle_limit_rad`` (the upper body hits its joint limit), the capture point more than
+the robot's flywheel angle limit (``robot.flywheel``: per axis for a box, the lean's magnitude for a disc;
+the upper body hits its joint limit), the capture point more than
 :data:`FELL_CP_DISTANCE_M` outside the support polygon (the robot has fallen: no flywheel or foot could
 bring it back), or a non-finite state.
 """
@@ -80,6 +82,7 @@ class LipmPlant:
         self.omega = robot.omega_radps
         self.fz = robot.weight_N
         self.inertia = np.asarray(robot.flywheel_inertia_kgm2, dtype=float)
+        self.limits = robot.flywheel
         self.reset()
 
     # --- state ----------------------------------------------------------------------------------------
@@ -131,8 +134,7 @@ class LipmPlant:
     def step(self, command: BalanceCommand, pushes: tuple[Push, ...]) -> PlantSample:
         """Apply ``command`` (CoP clipped to the polygon, torque to the limit) over one control period."""
         self.cop = self.support.closest_point(np.asarray(command.cop_ref_in_world, dtype=float)[:2])
-        lim = self.robot.torque_limit_Nm
-        self.torque = np.clip(np.asarray(command.flywheel_torque_ref, dtype=float)[:2], -lim, lim)
+        self.torque = self.limits.clip_torque(np.asarray(command.flywheel_torque_ref, dtype=float)[:2])
         cmp = self.cmp()
         t0 = self.time_s
         impulse = np.zeros(3)
@@ -169,9 +171,12 @@ class LipmPlant:
         values = np.concatenate([self.com, self.vel, self.momentum, self.angle])
         if not np.all(np.isfinite(values)):
             return "non-finite state"
-        limit = self.robot.flywheel_angle_limit_rad
-        if np.max(np.abs(self.angle)) > limit:
-            return f"flywheel past its angle limit ({np.max(np.abs(self.angle)):.2f} > {limit:.2f} rad)"
+        ratio = self.limits.angle_ratio(self.angle)
+        if ratio > 1.0:
+            return (
+                f"flywheel past its angle limit ({ratio:.3f} x the {self.limits.angle_shape} limit, "
+                f"roll {self.angle[0]:+.2f} rad, pitch {self.angle[1]:+.2f} rad)"
+            )
         if self.support.distance_outside(estimate.capture_point_in_world) > FELL_CP_DISTANCE_M:
             return f"fell: capture point more than {FELL_CP_DISTANCE_M} m outside the support"
         return None

@@ -18,26 +18,30 @@ direction): ``F_max = m omega^2 (d + d_fw) / (1 - exp(-omega dt))`` (NOTES secti
 z 0.75 m, tau 190 N m, I 8 + 3 kg m^2, theta 1.5 rad): d_fw = 0.085 m; dt = 0.05 s: point contact 660 N;
 a foot along x (d = 0.125 m) 970 N with the ankle only, 1630 N with the hip.
 
-Oblique directions (the combination used here). The axes decouple: the x-axis CP is moved by the torque
-about y (inertia ``I_y``), the y-axis CP by the torque about x (``I_x``), each bounded on its own (the
-torque and the upper-body angle are bounded per axis: a box, not a disc). The set of CMP averages reachable
-is therefore the Minkowski sum ``K = (P - xi_ref) + [-d_fw_x, d_fw_x] x [-d_fw_y, d_fw_y]`` of the support
-polygon (relative to its centre) and the flywheel box, and a push along the unit vector ``u`` is recoverable
-iff ``s u`` lies in ``K``: the margin along ``u`` is the *ray distance* from the centre to the boundary of
-``K``. For an axis-aligned direction and a polygon symmetric about its centre this is exactly the 1-D
-``d + d_fw``; in general it is at most ``SupportPolygon.margin_along`` plus the flywheel box's support
-value (the support function bounds the ray distance from above). The bound is ideal (instant CoP motion,
-bang-bang torque from the push's start, known push): no controller can exceed it.
+Oblique directions. The axes decouple: the x-axis CP is moved by the torque about y (inertia ``I_y``) and
+the pitch, the y-axis CP by the torque about x (``I_x``) and the roll. The limits are the robot's
+:class:`~surena_sim.flywheel.FlywheelLimits`, each quantity a box (per axis) or a disc (magnitude). Given a
+split of the disc-shaped budgets between the axes (:meth:`FlywheelLimits.split`, angle ``phi``), the axes are
+independent boxes and the set of CMP averages reachable is the Minkowski sum
+``K(phi) = (P - xi_ref) + [-d_fw_x, d_fw_x] x [-d_fw_y, d_fw_y]`` of the support polygon (relative to its
+centre) and the flywheel box. A push along the unit vector ``u`` is recoverable iff ``s u`` lies in
+``K(phi)`` for some split: the margin along ``u`` is the largest *ray distance* from the centre to the
+boundary of ``K(phi)`` over ``phi`` (sampled every ``90 / SPLIT_SAMPLES`` deg, then refined). With both
+limits boxes there is one split and this is the exact box of the earlier bound. For an axis-aligned direction
+and a polygon symmetric about its centre it is exactly the 1-D ``d + d_fw`` (the whole disc to that axis).
+The bound is ideal (instant CoP motion, bang-bang torque from the push's start, known push): no controller
+with these limits can exceed it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from surena_sim.flywheel import FlywheelLimits
 from surena_sim.state import RobotParams
 from surena_sim.support import SupportPolygon, convex_hull
 
@@ -103,6 +107,10 @@ def ray_distance(vertices: np.ndarray, direction: np.ndarray) -> float:
     return 0.0 if not math.isfinite(best) else best
 
 
+SPLIT_SAMPLES = 90
+"""Split angles sampled over [0, 90] deg when a limit is a disc (then refined around the best)."""
+
+
 @dataclass(frozen=True)
 class CapturabilityBound:
     """The bound for one push direction, with every parameter it used (for ``stress.json``).
@@ -111,8 +119,8 @@ class CapturabilityBound:
         angle_deg: push direction in the horizontal plane (0 = +x, 90 = +y), in [deg].
         push_duration_s: rectangular push duration, in [s].
         mass_kg, com_height_m, gravity_mps2, omega_radps: the LIPM.
-        torque_limit_Nm: flywheel torque bound per axis, in [N m].
-        angle_limit_rad: flywheel angle bound, in [rad].
+        torque_limit_Nm: flywheel torque bound per axis, in [N m] (the larger of the two axes).
+        angle_limit_rad: flywheel angle bound, in [rad] (the larger of the two axes).
         inertia_kgm2: flywheel inertia about x and y, ``(I_x, I_y)`` in [kg m^2].
         flywheel_margin_m: ``(d_fw_x, d_fw_y)``: CP margins of the flywheel along x (from ``I_y``) and y
             (from ``I_x``), in [m].
@@ -120,6 +128,8 @@ class CapturabilityBound:
         total_margin_m: ray distance to the boundary of polygon + flywheel box, in [m].
         max_force_N: the largest recoverable force, in [N].
         max_impulse_Ns: ``max_force_N * push_duration_s``, in [N s].
+        flywheel_limits: the limits used (``FlywheelLimits.to_dict()``).
+        split_deg: the split of the disc-shaped budgets that gives the bound, in [deg] (0: all to x).
 
     """
 
@@ -137,10 +147,31 @@ class CapturabilityBound:
     total_margin_m: float
     max_force_N: float
     max_impulse_Ns: float
+    flywheel_limits: dict[str, Any] | None = None
+    split_deg: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON dict of every field."""
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+
+
+def _flywheel_box(
+    limits: FlywheelLimits, phi_rad: float, robot: RobotParams, inertia: tuple[float, float]
+) -> tuple[float, float]:
+    """``(d_fw_x, d_fw_y)`` of one split: the x CP from the torque about y and pitch, y from x and roll."""
+    (tau_x, tau_y), (roll, pitch) = limits.split(phi_rad)
+    w, m, g = robot.omega_radps, robot.mass_kg, robot.gravity_mps2
+    ix, iy = inertia
+    return (
+        flywheel_cp_margin(tau_y, pitch, iy, m, g, w),
+        flywheel_cp_margin(tau_x, roll, ix, m, g, w),
+    )
+
+
+def _total_margin(rel: np.ndarray, box_half: tuple[float, float], u: np.ndarray) -> float:
+    dx, dy = box_half
+    box = np.array([[dx, dy], [-dx, dy], [-dx, -dy], [dx, -dy]])
+    return ray_distance((rel[:, None, :] + box[None, :, :]).reshape(-1, 2), u)
 
 
 def capturability_bound(
@@ -150,45 +181,63 @@ def capturability_bound(
     push_duration_s: float,
     torque_limit_Nm: float | None = None,
     angle_limit_rad: float | None = None,
+    limits: FlywheelLimits | None = None,
 ) -> CapturabilityBound:
     """Return the bound for a push along ``angle_deg`` lasting ``push_duration_s`` (see the module doc).
 
     Args:
-        robot: mass, CoM height, flywheel inertia ``(I_x, I_y)``, default torque and angle limits.
+        robot: mass, CoM height, flywheel inertia ``(I_x, I_y)`` and flywheel limits (``robot.flywheel``).
         support: the support polygon; the CP reference is its centre.
         angle_deg: push direction, in [deg] (0 = +x, 90 = +y).
         push_duration_s: push duration, in [s] (> 0).
-        torque_limit_Nm: overrides ``robot.torque_limit_Nm`` (0: the ankle strategy alone).
-        angle_limit_rad: overrides ``robot.flywheel_angle_limit_rad``.
+        torque_limit_Nm: the same torque limit on both axes instead of the robot's (0: the ankle strategy
+            alone).
+        angle_limit_rad: the same angle limit on both axes instead of the robot's.
+        limits: flywheel limits instead of ``robot.flywheel`` (the two overrides above then apply to them).
 
     """
-    tau = robot.torque_limit_Nm if torque_limit_Nm is None else float(torque_limit_Nm)
-    theta = robot.flywheel_angle_limit_rad if angle_limit_rad is None else float(angle_limit_rad)
-    w, m, g = robot.omega_radps, robot.mass_kg, robot.gravity_mps2
-    ix, iy = (float(v) for v in robot.flywheel_inertia_kgm2)
-    dfw_x = flywheel_cp_margin(tau, theta, iy, m, g, w)
-    dfw_y = flywheel_cp_margin(tau, theta, ix, m, g, w)
+    lim = robot.flywheel if limits is None else limits
+    if torque_limit_Nm is not None:
+        lim = replace(lim, torque_Nm=(float(torque_limit_Nm), float(torque_limit_Nm)))
+    if angle_limit_rad is not None:
+        lim = replace(lim, angle_rad=(float(angle_limit_rad), float(angle_limit_rad)))
+    w, m = robot.omega_radps, robot.mass_kg
+    inertia = (float(robot.flywheel_inertia_kgm2[0]), float(robot.flywheel_inertia_kgm2[1]))
     a = math.radians(angle_deg)
     u = np.array([math.cos(a), math.sin(a)])
     rel = support.vertices_in_world - support.center_in_world
-    box = np.array([[dfw_x, dfw_y], [-dfw_x, dfw_y], [-dfw_x, -dfw_y], [dfw_x, -dfw_y]])
-    minkowski = (rel[:, None, :] + box[None, :, :]).reshape(-1, 2)
     d_support = ray_distance(rel, u)
-    d_total = ray_distance(minkowski, u)
+    if lim.torque_shape == "box" and lim.angle_shape == "box":
+        phis = [0.0]
+    else:
+        coarse = np.linspace(0.0, 0.5 * math.pi, SPLIT_SAMPLES + 1)
+        scores = [_total_margin(rel, _flywheel_box(lim, p, robot, inertia), u) for p in coarse]
+        k = int(np.argmax(scores))
+        step = 0.5 * math.pi / SPLIT_SAMPLES
+        fine = np.linspace(max(0.0, coarse[k] - step), min(0.5 * math.pi, coarse[k] + step), 41)
+        phis = [*coarse.tolist(), *fine.tolist()]
+    best_phi, best_box, d_total = 0.0, (0.0, 0.0), -1.0
+    for phi in phis:
+        box = _flywheel_box(lim, phi, robot, inertia)
+        d = _total_margin(rel, box, u)
+        if d > d_total + 1e-15:
+            best_phi, best_box, d_total = float(phi), box, d
     force = max_force_1d(d_total, push_duration_s, m, w)
     return CapturabilityBound(
         angle_deg=float(angle_deg),
         push_duration_s=float(push_duration_s),
         mass_kg=m,
         com_height_m=robot.com_height_m,
-        gravity_mps2=g,
+        gravity_mps2=robot.gravity_mps2,
         omega_radps=w,
-        torque_limit_Nm=tau,
-        angle_limit_rad=theta,
-        inertia_kgm2=(ix, iy),
-        flywheel_margin_m=(dfw_x, dfw_y),
+        torque_limit_Nm=float(max(lim.torque_Nm)),
+        angle_limit_rad=float(max(lim.angle_rad)),
+        inertia_kgm2=inertia,
+        flywheel_margin_m=best_box,
         support_margin_m=d_support,
         total_margin_m=d_total,
         max_force_N=force,
         max_impulse_Ns=force * push_duration_s,
+        flywheel_limits=lim.to_dict(),
+        split_deg=math.degrees(best_phi),
     )

@@ -2,7 +2,8 @@
 
 Seen from above, forward (+x, 0 deg) up and left (+y, 90 deg) to the left. One panel per push duration;
 each sweep (controller, scenario) is one curve, the bound a dashed one; a hollow marker is a lower bound only
-(the robot recovered at the search's upper end).
+(the robot recovered at the search's upper end). Beside each point a letter says what limits that direction
+(``stress.csv``'s ``limit``: the check that failed first just above the maximum), explained under the plot.
 
 ``python -m surena_sim.stress.plot DIR [DIR ...] -o combined.png`` overlays finished sweeps (their
 ``stress.json``) in one figure.
@@ -31,6 +32,7 @@ class SweepCurve:
     Attributes:
         angles_deg, max_force_N, bound_force_N: per direction, shape ``(K,)``.
         lower_bound_only: per direction, whether the result is a lower bound only, shape ``(K,)``.
+        limits: per direction, what limits it (``""`` when nothing failed), length ``K``.
 
     """
 
@@ -38,6 +40,25 @@ class SweepCurve:
     max_force_N: np.ndarray
     bound_force_N: np.ndarray
     lower_bound_only: np.ndarray
+    limits: tuple[str, ...] = ()
+
+
+LIMIT_CODES = {
+    "final_torso_tilt": "T",
+    "foot_slip": "S",
+    "foot_tilt": "F",
+    "illegal_contact": "C",
+    "com_height": "H",
+    "fell": "X",
+    "final_cp_error": "P",
+    "final_com_speed": "V",
+    "flywheel_angle": "A",
+    "controller_error": "E",
+    "plant_failure": "E",
+    "finite_state": "N",
+    "unknown": "?",
+}
+"""One letter per ``limit`` value, drawn beside the points."""
 
 
 @dataclass(frozen=True)
@@ -63,6 +84,7 @@ def sweep_from_json(data: Mapping[str, Any]) -> SweepData:
             np.array([float(r["max_force_N"]) for r in rows]),
             np.array([float(r["bound_force_N"]) for r in rows]),
             np.array([bool(r.get("lower_bound_only", False)) for r in rows]),
+            tuple(str(r.get("limit") or "") for r in rows),
         )
     return SweepData(str(data["scenario"]), str(data["controller"]), str(data.get("plant", "")), curves)
 
@@ -109,6 +131,7 @@ def plot_sweeps(sweeps: Sequence[SweepData], out_path: str | Path, title: str | 
         squeeze=False,
     )
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    used_codes: dict[str, str] = {}
     for ax, duration in zip(axes[0], durations, strict=True):
         ax.set_theta_zero_location("N")
         drawn_bounds: list[str] = []
@@ -132,6 +155,14 @@ def plot_sweeps(sweeps: Sequence[SweepData], out_path: str | Path, title: str | 
             full = ~curve.lower_bound_only
             theta = np.radians(curve.angles_deg)
             ax.plot(theta[full], curve.max_force_N[full], "o", color=color, ms=4)
+            for th, force, limit in zip(theta, curve.max_force_N, curve.limits, strict=False):
+                if not limit:
+                    continue
+                code = LIMIT_CODES.get(limit, limit[:1].upper())
+                used_codes[code] = limit
+                ax.annotate(
+                    code, (th, force), xytext=(4, 4), textcoords="offset points", fontsize=7, color=color
+                )
             if curve.lower_bound_only.any():
                 ax.plot(
                     theta[~full],
@@ -150,6 +181,9 @@ def plot_sweeps(sweeps: Sequence[SweepData], out_path: str | Path, title: str | 
     )
     fig.suptitle(heading + "\n0 deg = +x forward, 90 deg = +y left", fontsize=10)
     fig.tight_layout()
+    if used_codes:
+        legend = ", ".join(f"{c} {name.replace('_', ' ')}" for c, name in sorted(used_codes.items()))
+        fig.text(0.5, 0.005, f"what fails first just above the maximum: {legend}", ha="center", fontsize=7)
     out = Path(out_path)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=110)

@@ -1,9 +1,10 @@
 """The result files of a stress sweep: ``stress.csv``, ``stress.json`` (and ``stress.png`` via ``plot``).
 
 ``stress.csv`` has one row per (push duration, direction), CONTRACT.md's columns ``angle_deg, max_force_N,
-impulse_Ns, bound_force_N, ratio, runs`` followed by ``push_duration_s``. ``stress.json`` holds the settings,
-the bound's parameters, the support polygon, every direction's bisection history and the versions. Every
-file is written atomically.
+impulse_Ns, bound_force_N, ratio, runs`` followed by ``push_duration_s`` and ``limit`` (the verdict check
+that failed first in the smallest failed push of that direction; empty when none failed). ``stress.json``
+holds the settings, the bound's parameters, the support polygon, every direction's bisection history and
+the versions. Every file is written atomically.
 """
 
 from __future__ import annotations
@@ -20,7 +21,16 @@ from typing import Any
 from surena_sim.output.atomic import atomic_write_text
 from surena_sim.stress.sweep import DirectionResult, StressResult
 
-CSV_COLUMNS = ("angle_deg", "max_force_N", "impulse_Ns", "bound_force_N", "ratio", "runs", "push_duration_s")
+CSV_COLUMNS = (
+    "angle_deg",
+    "max_force_N",
+    "impulse_Ns",
+    "bound_force_N",
+    "ratio",
+    "runs",
+    "push_duration_s",
+    "limit",
+)
 STRESS_JSON_VERSION = 1
 
 
@@ -39,6 +49,7 @@ def csv_text(directions: Sequence[DirectionResult]) -> str:
                 f"{d.ratio:.4f}" if math.isfinite(d.ratio) else "nan",
                 d.runs,
                 f"{d.push_duration_s:g}",
+                d.limit,
             ]
         )
     return buffer.getvalue()
@@ -72,6 +83,7 @@ def result_json(result: StressResult) -> dict[str, Any]:
             "robot": dataclasses.asdict(geo.robot),
             "omega_radps": geo.robot.omega_radps,
             "torque_limit_Nm": geo.robot.torque_limit_Nm,
+            "flywheel_limits": geo.robot.flywheel.to_dict(),
             "support_kind": geo.support.kind,
             "support_vertices_in_world": geo.support.vertices_in_world.tolist(),
             "cp_ref_in_world": [float(v) for v in geo.cp_ref_in_world],
@@ -87,6 +99,7 @@ def result_json(result: StressResult) -> dict[str, Any]:
                 "bound_detail": d.bound_detail,
                 "ratio": d.ratio if math.isfinite(d.ratio) else None,
                 "runs": d.runs,
+                "limit": d.limit,
                 "search_upper_N": d.bisection.max_force_N,
                 "lower_bound_only": d.bisection.censored,
                 "history": [

@@ -45,6 +45,7 @@ DEFAULT_MAX_FORCE_FACTOR = 1.3
 
 #: summary.json fields kept per run in the journal.
 RUN_METRICS = (
+    "limit",
     "max_flywheel_torque_Nm",
     "max_cp_error_m",
     "final_cp_error_m",
@@ -278,6 +279,18 @@ class DirectionResult:
     def runs(self) -> int:
         """How many runs the search took."""
         return len(self.bisection.trials)
+
+    @property
+    def limit(self) -> str:
+        """What failed first in the smallest failed push (the verdict's ``limit``); ``""`` if none failed.
+
+        ``"unknown"`` for a journal written before runs recorded it.
+        """
+        failed = [r for r in self.records if not r.recovered]
+        if not failed:
+            return ""
+        smallest = min(failed, key=lambda r: r.force_N)
+        return str(smallest.metrics.get("limit") or "unknown")
 
 
 @dataclass

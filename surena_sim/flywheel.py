@@ -1,0 +1,123 @@
+"""The flywheel's limits: how much torque and how much tilt the upper body has, per horizontal axis.
+
+The reduced model (LIPM + flywheel) lumps the upper body into a flywheel with momentum ``H = [H_x, H_y]``
+and angle ``theta = [roll, pitch]`` (about world x and y). Its torque ``Hdot`` and its angle are bounded.
+Two shapes are offered for each bound (``"box"`` or ``"disc"``):
+
+- ``"box"``: each axis on its own, ``|v_x| <= L_x`` and ``|v_y| <= L_y``; right when two independent motors
+  (hip roll and hip pitch) give the two components.
+- ``"disc"``: the magnitude, ``(v_x / L_x)^2 + (v_y / L_y)^2 <= 1`` (an ellipse with the per-axis limits as
+  semi-axes; a disc when they are equal); right for one rigid upper body whose lean is limited as a whole,
+  which cannot lean ``L`` in pitch and ``L`` in roll at once (``sqrt(2) L`` on a diagonal).
+
+The defaults of :func:`surena_sim.robot.robot_params` (derived from the robot's joint ranges and torque
+limits there) are a **box on the torque** (the hip roll and pitch motors are independent) and a **disc on the
+angle** (the paper's 1.5 rad limit is the lean of the upper body, whatever its direction). The stress bound,
+the ``lipm`` plant and ``cp_mpc`` all apply the same :class:`FlywheelLimits`.
+
+A per-axis controller (``cp_mpc`` solves one QP per axis) cannot express a disc. It splits the disc into a
+box whose corner lies on the disc (:meth:`FlywheelLimits.split`), with the split chosen along the direction
+the CP must be moved; the bound maximises over all such splits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+SHAPES = ("box", "disc")
+
+MIN_SPLIT_RAD = 0.1
+"""Smallest split angle of :meth:`FlywheelLimits.split` away from an axis, in [rad]: the minor axis keeps
+``sin(0.1)`` (10 %) of its range, so a small error in the push direction never leaves it without any."""
+
+
+@dataclass(frozen=True)
+class FlywheelLimits:
+    """Torque and angle limits of the flywheel, per world axis ``(x, y)``.
+
+    Attributes:
+        torque_Nm: ``(|Hdot_x|, |Hdot_y|)`` limits, in [N m] (>= 0; 0 disables that axis's hip strategy).
+        angle_rad: ``(|roll|, |pitch|)`` limits, in [rad] (> 0).
+        torque_shape: ``"box"`` or ``"disc"`` (see the module docstring).
+        angle_shape: ``"box"`` or ``"disc"``.
+
+    """
+
+    torque_Nm: tuple[float, float] = (190.0, 190.0)
+    angle_rad: tuple[float, float] = (1.5, 1.5)
+    torque_shape: str = "box"
+    angle_shape: str = "disc"
+
+    def __post_init__(self) -> None:
+        for name in ("torque_shape", "angle_shape"):
+            if getattr(self, name) not in SHAPES:
+                raise ValueError(f"{name} must be one of {', '.join(SHAPES)}, got {getattr(self, name)!r}")
+        if min(self.torque_Nm) < 0 or len(self.torque_Nm) != 2:
+            raise ValueError(f"torque limits must be two values >= 0, got {self.torque_Nm}")
+        if min(self.angle_rad) <= 0 or len(self.angle_rad) != 2:
+            raise ValueError(f"angle limits must be two values > 0, got {self.angle_rad}")
+
+    # --- one quantity ---------------------------------------------------------------------------------
+
+    @staticmethod
+    def _norm(value: np.ndarray, limits: tuple[float, float], shape: str) -> float:
+        """How far ``value`` is into its limit set: <= 1 inside (inf on an axis whose limit is 0)."""
+        v = np.abs(np.asarray(value, dtype=float)[:2])
+        ratio = np.array(
+            [v[k] / limits[k] if limits[k] > 0 else (math.inf if v[k] > 0 else 0.0) for k in (0, 1)]
+        )
+        return float(np.max(ratio)) if shape == "box" else float(math.hypot(ratio[0], ratio[1]))
+
+    def angle_ratio(self, angle_rad: np.ndarray) -> float:
+        """``angle_rad`` ([roll, pitch]) over its limit: > 1 means past the limit (box: per axis)."""
+        return self._norm(angle_rad, self.angle_rad, self.angle_shape)
+
+    def clip_torque(self, torque_Nm: np.ndarray) -> np.ndarray:
+        """Return ``torque_Nm`` ([Hdot_x, Hdot_y]) brought inside the torque limit, shape ``(2,)``.
+
+        Box: clipped per axis. Disc: scaled down along its own direction.
+        """
+        tau = np.asarray(torque_Nm, dtype=float)[:2].copy()
+        lim = np.asarray(self.torque_Nm, dtype=float)
+        if self.torque_shape == "box":
+            return np.clip(tau, -lim, lim)
+        r = self._norm(tau, self.torque_Nm, "disc")
+        return tau / r if r > 1.0 else tau
+
+    # --- the per-axis split ---------------------------------------------------------------------------
+
+    def split(self, phi_rad: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Per-axis box limits for a split angle ``phi`` in [0, pi/2] (0: all to the x axis's quantities).
+
+        Returns ``(torque (x, y), angle (roll, pitch))`` in [N m] and [rad]. A box-shaped quantity keeps its
+        limits whatever ``phi``; a disc-shaped one gets the corner ``(L_x sin phi, L_y cos phi)`` of its
+        ellipse, where ``phi`` measures how much of it goes to the y-axis CP: the **x** CP is moved by the
+        torque about **y** and the pitch, the y CP by the torque about x and the roll.
+        """
+        c, s = math.cos(phi_rad), math.sin(phi_rad)
+        tx, ty = self.torque_Nm
+        ax, ay = self.angle_rad
+        torque = (tx, ty) if self.torque_shape == "box" else (tx * s, ty * c)
+        angle = (ax, ay) if self.angle_shape == "box" else (ax * s, ay * c)
+        return torque, angle
+
+    def split_along(self, direction: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Return the split for moving the CP along ``direction`` (horizontal, any length; see :meth:`split`).
+
+        ``phi = atan2(|d_y|, |d_x|)``, kept ``MIN_SPLIT_RAD`` away from either axis.
+        """
+        d = np.asarray(direction, dtype=float)[:2]
+        phi = math.atan2(abs(float(d[1])), abs(float(d[0]))) if np.any(d) else 0.25 * math.pi
+        return self.split(min(max(phi, MIN_SPLIT_RAD), 0.5 * math.pi - MIN_SPLIT_RAD))
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON dict (for ``stress.json`` and ``surena-sim model``)."""
+        return {
+            "torque_Nm": list(self.torque_Nm),
+            "angle_rad": list(self.angle_rad),
+            "torque_shape": self.torque_shape,
+            "angle_shape": self.angle_shape,
+        }
