@@ -30,7 +30,7 @@ import numpy as np
 
 from surena_sim.controller import BalanceCommand, BalanceController
 from surena_sim.state import RobotParams, StateEstimate
-from surena_sim.support import SupportPolygon
+from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset, SupportPolygon
 
 
 def cp_reference_in_world(support: SupportPolygon) -> np.ndarray:
@@ -69,6 +69,8 @@ class AnkleCpParams:
         posture_torque_limit: largest posture torque per axis, in [N m] (>= 0; 0: no flywheel torque).
         posture_poles: poles of the upper-body posture loop, in [1/s] (> 0).
         rate_hz: how often the controller runs, in [Hz] (> 0).
+        support_margin: safety inset of the support footprint the CoP is kept in, in [m] (>= 0; see
+            ``SupportPolygon.inset``).
 
     """
 
@@ -76,8 +78,11 @@ class AnkleCpParams:
     posture_torque_limit: float = 30.0
     posture_poles: tuple[float, float] = (1.2, 1.6)
     rate_hz: float = 500.0
+    support_margin: float = DEFAULT_SUPPORT_MARGIN_M
 
     def __post_init__(self) -> None:
+        if self.support_margin < 0:
+            raise ValueError(f"support_margin must be >= 0, got {self.support_margin}")
         if self.gain <= 0:
             raise ValueError(f"gain must be > 0, got {self.gain}")
         if self.posture_torque_limit < 0:
@@ -96,18 +101,20 @@ class AnkleCpController(BalanceController):
     def __init__(self, params: Mapping[str, Any] | None, robot: RobotParams) -> None:
         super().__init__(params, robot)
         self.rate_hz = float(self.params.rate_hz)
+        self.usable_support = SupportInset(self.params.support_margin)
         self._posture_a, self._posture_b = upright_return_gains(self.params.posture_poles, robot)
 
     def step(self, estimate: StateEstimate) -> BalanceCommand:
         """CoP = ``xi + k (xi - xi_ref) - u_posture`` clipped into the polygon; posture torque only."""
         fz = self.robot.weight_N
         xi = np.asarray(estimate.capture_point_in_world, dtype=float)[:2]
-        xi_ref = cp_reference_in_world(estimate.support)
+        support = self.usable_support(estimate.support)
+        xi_ref = cp_reference_in_world(support)
         s, phi = flywheel_coordinates(estimate, self.robot)
         limit = self.params.posture_torque_limit / fz
         posture = np.clip(-(self._posture_a * s + self._posture_b * phi), -limit, limit)
         cmp_wanted = xi + self.params.gain * (xi - xi_ref)
-        cop = estimate.support.closest_point(cmp_wanted - posture)
+        cop = support.closest_point(cmp_wanted - posture)
         torque = np.array([-fz * posture[1], fz * posture[0]])  # [Hdot_x, Hdot_y]
         return BalanceCommand(
             cop_ref_in_world=cop,

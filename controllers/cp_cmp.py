@@ -34,6 +34,7 @@ from surena_controllers.ankle_cp import cp_reference_in_world, flywheel_coordina
 
 from surena_sim.controller import BalanceCommand, BalanceController
 from surena_sim.state import RobotParams, StateEstimate
+from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,8 @@ class CpCmpParams:
         cp_pole: closed-loop pole of the CP on a point contact, in [1/s] (> 0).
         return_poles: closed-loop poles of the upper-body return (momentum and tilt), in [1/s] (> 0).
         rate_hz: how often the controller runs, in [Hz] (> 0).
+        support_margin: safety inset of the support footprint the CoP is kept in, in [m] (>= 0; see
+            ``SupportPolygon.inset``).
 
     """
 
@@ -52,8 +55,11 @@ class CpCmpParams:
     cp_pole: float = 3.5
     return_poles: tuple[float, float] = (1.2, 1.6)
     rate_hz: float = 500.0
+    support_margin: float = DEFAULT_SUPPORT_MARGIN_M
 
     def __post_init__(self) -> None:
+        if self.support_margin < 0:
+            raise ValueError(f"support_margin must be >= 0, got {self.support_margin}")
         if self.torque_limit < 0:
             raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
         if self.cp_pole <= 0 or min(self.return_poles) <= 0:
@@ -108,20 +114,22 @@ class CpCmpController(BalanceController):
     def __init__(self, params: Mapping[str, Any] | None, robot: RobotParams) -> None:
         super().__init__(params, robot)
         self.rate_hz = float(self.params.rate_hz)
+        self.usable_support = SupportInset(self.params.support_margin)
         self.gains = point_contact_gains(self.params, robot)
 
     def step(self, estimate: StateEstimate) -> BalanceCommand:
         """Desired CMP from the CP, momentum and tilt; CoP clipped into the polygon; torque saturated."""
         fz = self.robot.weight_N
         xi = np.asarray(estimate.capture_point_in_world, dtype=float)[:2]
-        xi_ref = cp_reference_in_world(estimate.support)
+        support = self.usable_support(estimate.support)
+        xi_ref = cp_reference_in_world(support)
         s, phi = flywheel_coordinates(estimate, self.robot)
         g = self.gains
         cmp_wanted = xi_ref + g.cp * (xi - xi_ref) + g.momentum * s + g.tilt * phi
         offset_preferred = -(g.return_momentum * s + g.return_tilt * phi)
         if self.params.torque_limit == 0.0:
             offset_preferred = np.zeros(2)
-        cop = estimate.support.closest_point(cmp_wanted - offset_preferred)
+        cop = support.closest_point(cmp_wanted - offset_preferred)
         offset_limit = self.params.torque_limit / fz
         offset = np.clip(cmp_wanted - cop, -offset_limit, offset_limit)
         torque = np.array([-fz * offset[1], fz * offset[0]])  # [Hdot_x, Hdot_y]

@@ -157,6 +157,79 @@ class SupportPolygon:
         # support function of the region in direction d, minus the point's projection
         return max(0.0, float(np.max(self.vertices_in_world @ d) - p0 @ d))
 
+    def inset(self, margin_m: float, max_fraction: float = 0.5) -> SupportPolygon:
+        """Return the region shrunk by a safety margin: each edge moved inwards, the ends of a line pulled in.
+
+        Each edge (of an area) or end (of a line) moves towards the centre by ``min(margin_m, max_fraction *
+        its distance from the centre)``: a 0.25 x 0.15 m sole with 0.01 m loses 1 cm on every side, a 2 cm
+        beam strip keeps its middle half across and loses 1 cm at its ends; a point stays a point.
+
+        Args:
+            margin_m: the margin, in [m] (>= 0; 0 returns the region itself).
+            max_fraction: the largest fraction of an edge's distance from the centre it may move, in (0, 1).
+
+        """
+        if margin_m < 0 or not 0 < max_fraction < 1:
+            raise ValueError(
+                f"inset: margin must be >= 0 and max_fraction in (0, 1), got {margin_m}, {max_fraction}"
+            )
+        v = self.vertices_in_world
+        if margin_m == 0 or len(v) == 1:
+            return self
+        c = self.center_in_world
+        if len(v) == 2:
+            out = np.array(
+                [p + min(margin_m, max_fraction * np.linalg.norm(c - p)) * _unit(c - p) for p in v]
+            )
+            return SupportPolygon(out, self.height_m)
+        A, b = self.halfspaces()
+        b = b - np.minimum(margin_m, max_fraction * (b - A @ c))
+        points = []
+        for i in range(len(A)):
+            for j in range(i + 1, len(A)):
+                det = A[i, 0] * A[j, 1] - A[i, 1] * A[j, 0]
+                if abs(det) < 1e-12:
+                    continue
+                p = np.array([b[i] * A[j, 1] - b[j] * A[i, 1], A[i, 0] * b[j] - A[j, 0] * b[i]]) / det
+                if np.all(A @ p <= b + 1e-12):
+                    points.append(p)
+        return SupportPolygon(convex_hull(np.array(points)), self.height_m)
+
     def _inside(self, p: np.ndarray) -> bool:
         A, b = self.halfspaces()
         return bool(np.all(A @ p <= b + 1e-12))
+
+
+DEFAULT_SUPPORT_MARGIN_M = 0.01
+"""The built-in controllers' default safety inset of the support footprint, in [m] (a CoP planned on an edge
+tips the foot; the whole-body layer's contact points lie as far inside the sole edges)."""
+
+
+class SupportInset:
+    """A controller's view of the support: the footprint inset by a margin (:meth:`SupportPolygon.inset`).
+
+    The estimate's polygon object changes only when the footprint does, so the inset is cached on it.
+
+    Args:
+        margin_m: the safety margin, in [m] (>= 0).
+
+    """
+
+    def __init__(self, margin_m: float = DEFAULT_SUPPORT_MARGIN_M) -> None:
+        if not margin_m >= 0:
+            raise ValueError(f"support_margin must be >= 0, got {margin_m}")
+        self.margin_m = float(margin_m)
+        self._footprint: SupportPolygon | None = None
+        self._usable: SupportPolygon | None = None
+
+    def __call__(self, footprint: SupportPolygon) -> SupportPolygon:
+        """Return the usable region of ``footprint``."""
+        if footprint is not self._footprint:
+            self._footprint = footprint
+            self._usable = footprint.inset(self.margin_m)
+        return self._usable
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else np.zeros_like(v)

@@ -72,6 +72,7 @@ from surena_sim.controller import BalanceCommand, BalanceController
 from surena_sim.disturbance import PushEstimator
 from surena_sim.flywheel import SHAPES, FlywheelLimits
 from surena_sim.state import RobotParams, StateEstimate
+from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset, SupportPolygon
 
 _LOG = logging.getLogger(__name__)
 
@@ -94,6 +95,8 @@ class CpMpcParams:
         step: nominal step ``T``, in [s]; ``N = round(horizon / step)``.
         horizon: prediction horizon, in [s].
         first_step: first step of the geometrically growing steps, in [s] (``= step`` for uniform steps).
+        support_margin: safety inset of the support footprint the plan keeps the CoP in, in [m]
+            (``SupportPolygon.inset``: 1 cm inside a sole's edges, the middle half of a 2 cm beam).
         torque_limit: ``|Hdot|`` bound, the same on both axes, in [N m] (0 disables the hip strategy);
             default: the robot's per-axis limits (``robot.flywheel``, derived from its motors, 190 N m cap).
         flywheel_angle_limit: ``|theta|`` bound, the same on both axes, in [rad] (default formulation only);
@@ -137,6 +140,7 @@ class CpMpcParams:
     step: float = 0.05
     horizon: float = 1.5
     first_step: float = 0.01
+    support_margin: float = DEFAULT_SUPPORT_MARGIN_M
     torque_limit: float | None = None
     flywheel_angle_limit: float | None = None
     torque_limit_shape: str | None = None
@@ -168,6 +172,8 @@ class CpMpcParams:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.flywheel_angle_limit is not None and not self.flywheel_angle_limit > 0:
             raise ValueError(f"flywheel_angle_limit must be > 0, got {self.flywheel_angle_limit}")
+        if self.support_margin < 0:
+            raise ValueError(f"support_margin must be >= 0, got {self.support_margin}")
         if self.torque_limit is not None and self.torque_limit < 0:
             raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
         for name in ("torque_limit_shape", "angle_limit_shape"):
@@ -277,6 +283,7 @@ class CpMpcController(BalanceController):
         # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
         inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
         self.limits = p.flywheel_limits(robot)
+        self.usable_support = SupportInset(p.support_margin)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.axes: list[_AxisSolver] = []
@@ -346,7 +353,7 @@ class CpMpcController(BalanceController):
         self._reset_counters()
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.estimator.reset(estimate)
-        self._cop = estimate.support.closest_point(np.asarray(estimate.cop_in_world)[:2])
+        self._cop = self.usable_support(estimate.support).closest_point(np.asarray(estimate.cop_in_world)[:2])
         for ax in self.axes:
             ax.plan = None
             ax.knots_p = ax.knots_tau = None
@@ -382,7 +389,7 @@ class CpMpcController(BalanceController):
         omega = self.robot.omega_radps
         c = float(estimate.com_in_world[i])
         xi = c + float(estimate.com_velocity_in_world[i]) / omega
-        lo, hi = estimate.support.bounds()
+        lo, hi = self.usable_support(estimate.support).bounds()
         cop = float(np.clip(self._cop[i], lo[i], hi[i]))
         lim = self._axis_torque[i]
         tau = float(np.clip(self._torque_axis[i], -lim, lim))
@@ -397,11 +404,11 @@ class CpMpcController(BalanceController):
         return np.array(x0)
 
     def _solve(self, estimate: StateEstimate, force: np.ndarray, t: float) -> dict[str, float]:
-        support = estimate.support
+        support = self.usable_support(estimate.support)
         lo, hi = support.bounds()
         ref = support.center_in_world
         if self._split_shapes:
-            self._update_split(estimate, force, ref)
+            self._update_split(estimate, force, support)
         margin = self.params.flywheel_angle_margin
         total_us, iters, slack, angle_slack, status = 0.0, 0, 0.0, 0.0, 0
         for ax in self.axes:
@@ -463,15 +470,18 @@ class CpMpcController(BalanceController):
         self.last_diagnostics = diag
         return dict(diag)
 
-    def _update_split(self, estimate: StateEstimate, force: np.ndarray, ref: np.ndarray) -> None:
-        """Re-split the disc-shaped limits along where the CP must move, once that is clear (> 2 mm).
+    def _update_split(self, estimate: StateEstimate, force: np.ndarray, support: SupportPolygon) -> None:
+        """Re-split the disc-shaped limits along where the flywheel must move the CMP, once that is clear.
 
-        The direction is the CP error plus the CP shift the estimated push asks for (``F / (m omega^2)``,
-        the CMP offset that would hold it); below ``SPLIT_DIRECTION_MIN_M`` the last split is kept.
+        The CMP that would hold the CP where it is: the CP plus the shift the estimated push asks for
+        (``F / (m omega^2)``). The part the CoP cannot give is its distance outside the usable support; the
+        split follows that direction once it exceeds ``SPLIT_DIRECTION_MIN_M`` (on a beam, a push across it
+        gets the roll, one along it little); below it the last split is kept.
         """
         omega = self.robot.omega_radps
         xi = np.asarray(estimate.com_in_world)[:2] + np.asarray(estimate.com_velocity_in_world)[:2] / omega
-        direction = xi - np.asarray(ref)[:2] + np.asarray(force)[:2] / (self.robot.mass_kg * omega**2)
+        target = xi + np.asarray(force)[:2] / (self.robot.mass_kg * omega**2)
+        direction = target - support.closest_point(target)
         if float(np.hypot(direction[0], direction[1])) > SPLIT_DIRECTION_MIN_M:
             self._axis_torque, self._axis_angle = self._axis_limits(direction)
 

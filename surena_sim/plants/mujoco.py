@@ -11,9 +11,11 @@ Stepping uses ``mj_step1`` / ``mj_step2``: after ``mj_step1`` the kinematics of 
 up to date (for the estimate and the whole-body layer), the torques are set, then ``mj_step2`` integrates.
 
 ``PlantSample.wbc_solve_us`` is the whole layer's time per control period (Pinocchio terms, QP assembly and
-the ProxQP solve), not the solve alone. The support polygon the controller sees is the region the
-whole-body layer can put the CoP in (``support_from_geometry``); ankle-sensor noise follows
-``sim.sensor_noise``, seeded by the scenario's seed.
+the ProxQP solve), not the solve alone. The support polygon in the estimate is the stance soles' true
+footprint on the terrain (``support_from_geometry``: the sole rectangles, the sole's overlap with the beam,
+the rock point); the controllers keep their own safety inset of it (their ``support_margin`` parameter), and
+the summary's CoP / CMP-outside figures and the stress bound use the footprint itself. Ankle-sensor noise
+follows ``sim.sensor_noise``, seeded by the scenario's seed.
 
 ``mode="posture"`` replaces the whole-body QP by a joint PD towards the initial posture plus the initial
 static torques (a placeholder that ignores the balance command); ``mode="wbc"`` (default) is the QP.
@@ -54,9 +56,8 @@ class MujocoPlant:
         oracle: fill ``push_force_true_in_world`` in the estimates (oracle-mode controllers only).
         mode: ``"wbc"`` (the whole-body QP) or ``"posture"`` (joint PD placeholder).
         gains: whole-body task gains (default :class:`WholeBodyGains`).
-        support_from_geometry: give the controller the support region the whole-body layer can use (the
-            hull of its believed contact points) instead of the estimator's instantaneous-contact polygon
-            (see :meth:`_make_estimate`).
+        support_from_geometry: give the controller the stance soles' footprint from the contact geometry
+            instead of the estimator's instantaneous-contact polygon (see :meth:`_make_estimate`).
 
     """
 
@@ -253,6 +254,28 @@ class MujocoPlant:
                 out.append(FootContact(s, "area", d.geom_xpos[g] + self._inner_corners[s] @ R.T))
         return tuple(out)
 
+    def footprint_points_in_world(self) -> np.ndarray:
+        """Return the stance soles' true footprint on the terrain as hull points, shape ``(k, 2)`` in [m].
+
+        Floor: the sole boxes' bottom corners. Lumber: where the sole overlaps the beam top (the sole's
+        corners if it has left the beam). Rock: where the rock meets the sole plane. No safety margin: the
+        whole-body layer's believed contact points (:meth:`believed_contacts`) lie inside this.
+        """
+        d, tracker = self.data, self.tracker
+        parts = []
+        for s in self._stance:
+            g = self._sole_geom[s]
+            if self._terrain_kind == "rock":
+                parts.append(tracker.rock_point_in_world(d, g)[None, :2])
+                continue
+            if self._terrain_kind == "lumber":
+                strip = tracker.beam_strip_in_world(d, g)
+                if len(strip):
+                    parts.append(np.asarray(strip, dtype=float)[:, :2])
+                    continue
+            parts.append(tracker.sole_corners_in_world(d, g)[:, :2])
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
+
     def _control(self, command: BalanceCommand) -> tuple[float | None, bool]:
         """Set ``data.ctrl`` for this control period; returns (layer time in [us], fallback)."""
         m, d = self.model, self.data
@@ -315,11 +338,11 @@ class MujocoPlant:
     def _make_estimate(self, push: np.ndarray) -> StateEstimate:
         """Estimate the state from the sensors (H1's :class:`~surena_sim.estimate.StateEstimator`).
 
-        With ``support_from_geometry`` the support polygon is the region the whole-body layer can put the
-        CoP in: the convex hull of its believed contact points (the stance soles' overlap with the terrain,
-        inside the edge margins: sole corners, the beam strip, the rock point). The instantaneous MuJoCo
-        contact set, the estimator's default, collapses to a corner when a heel unloads by a fraction of a
-        millimetre on the soft contacts, and a controller whose reference follows it is thrown off.
+        With ``support_from_geometry`` the support polygon is the stance soles' true footprint
+        (:meth:`footprint_points_in_world`): the convex hull of the soles' overlap with the terrain. The
+        instantaneous MuJoCo contact set, the estimator's default, collapses to a corner when a heel unloads
+        by a fraction of a millimetre on the soft contacts, and a controller whose reference follows it is
+        thrown off.
 
         With ``sim.sensor_noise > 0`` Gaussian noise of that standard deviation (in [N] and [N m]) is added
         to the ankle force/torque readings, drawn from the scenario's seed.
@@ -328,13 +351,10 @@ class MujocoPlant:
             sensordata = self.data.sensordata
             sensordata[self._noise_idx] += self._rng.normal(0.0, self._noise_std, len(self._noise_idx))
         # the contacts of this state, for the estimate's support and the next control tick's QP
-        self._contacts = contacts = self.believed_contacts()
+        self._contacts = self.believed_contacts()
         support = None
         if self.support_from_geometry:
-            if len(contacts) == 1:
-                points = contacts[0].points_in_world[:, :2]
-            else:
-                points = np.concatenate([c.points_in_world for c in contacts], axis=0)[:, :2]
+            points = self.footprint_points_in_world()
             key = points.round(4)
             changed = key.shape != self._geom_key.shape or not (key == self._geom_key).all()
             if self._geom_support is None or changed:
