@@ -117,3 +117,33 @@ def test_sensor_noise_is_seeded_and_reaches_the_estimate() -> None:
     assert not np.allclose(grf(5.0, 2), noisy)
     deviation = noisy - clean
     assert 0.5 < np.abs(deviation).max() < 100.0
+
+
+@pytest.mark.parametrize(
+    ("terrain", "support", "size"),
+    [
+        ("floor", "both", None),
+        ("floor", "left", (0.25, 0.15)),
+        ("lumber", "right", (0.25, 0.02)),
+        ("rock", "right", None),
+    ],
+)
+def test_the_estimate_support_is_the_true_footprint(terrain, support, size) -> None:
+    """The estimate carries the real footprint; its default 1 cm inset is the whole-body layer's hull."""
+    from surena_sim.contacts import small_convex_hull
+    from surena_sim.support import SupportInset
+
+    plant = MujocoPlant(_scenario(terrain, support))
+    footprint = plant.reset().support
+    lo, hi = footprint.bounds()
+    if terrain == "rock":
+        assert footprint.kind == "point"
+    elif size is not None:
+        np.testing.assert_allclose(hi - lo, size, atol=2e-3)
+    else:  # both feet: the hull of two full soles, 0.25 m long
+        assert hi[0] - lo[0] == pytest.approx(0.25, abs=2e-3) and hi[1] - lo[1] > 0.3
+    believed = np.concatenate([c.points_in_world[:, :2] for c in plant.believed_contacts()])
+    usable = SupportInset()(footprint)
+    np.testing.assert_allclose(
+        np.sort(usable.vertices_in_world, axis=0), np.sort(small_convex_hull(believed), axis=0), atol=1e-6
+    )

@@ -171,3 +171,34 @@ def test_settle_time():
     bump = err.copy()
     bump[(t > 3.0) & (t < 3.2)] = 0.025  # a late excursion resets it
     assert settle_time_s(t, bump, 1.0) == pytest.approx(3.2 - 1.0, abs=0.0015)
+
+
+LIMITS = {
+    "no_illegal_contact": "illegal_contact",
+    "com_height": "com_height",
+    "foot_slip": "foot_slip",
+    "foot_tilt": "foot_tilt",
+    "no_controller_error": "controller_error",
+    "no_plant_failure": "plant_failure",
+    "finite_state": "finite_state",
+    "final_cp_error": "final_cp_error",
+    "final_com_speed": "final_com_speed",
+    "final_torso_tilt": "final_torso_tilt",
+}
+
+
+@pytest.mark.parametrize(("check", "changes", "reason"), CASES, ids=[c[0] for c in CASES])
+def test_the_failed_check_names_the_limit(check, changes, reason):
+    v = judge(good_run(**changes))
+    assert v.failed_check == check and v.limit == LIMITS[check]
+    assert judge(good_run()).limit is None and judge(good_run()).failed_check is None
+
+
+def test_limit_of_a_fall_and_of_the_flywheel_angle():
+    fell = judge(good_run(time_s=T[:3000], stop_reason="fell: CP more than 1 m from the support centre"))
+    assert fell.failed_check == "full_duration" and fell.limit == "fell"
+    angle = judge(good_run(plant_failure=TimedEvent(1.4, "flywheel past its angle limit (1.001 x ...)")))
+    assert angle.failed_check == "no_plant_failure" and angle.limit == "flywheel_angle"
+    # the earliest failure decides, whatever comes later
+    both = judge(good_run(foot_slip_m=_spike(0.0, 0.03, 2.0), torso_tilt_rad=_spike(0.0, 0.15, 5.0)))
+    assert both.limit == "foot_slip"

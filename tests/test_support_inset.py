@@ -1,0 +1,59 @@
+"""The safety inset of a support footprint (controllers' ``support_margin``) against closed-form cases."""
+
+import numpy as np
+import pytest
+
+from surena_sim.support import SupportInset, SupportPolygon, convex_hull
+
+
+def test_sole_loses_the_margin_on_every_side():
+    sole = SupportPolygon.rectangle(np.array([0.3, -0.1]), 0.25, 0.15)
+    lo, hi = sole.inset(0.01).bounds()
+    np.testing.assert_allclose(lo, [0.3 - 0.115, -0.1 - 0.065], atol=1e-12)
+    np.testing.assert_allclose(hi, [0.3 + 0.115, -0.1 + 0.065], atol=1e-12)
+
+
+def test_thin_strip_keeps_its_middle_half_across():
+    strip = SupportPolygon.rectangle(np.array([0.0, 0.2]), 0.25, 0.02)
+    lo, hi = strip.inset(0.01).bounds()
+    np.testing.assert_allclose(lo, [-0.115, 0.195], atol=1e-12)
+    np.testing.assert_allclose(hi, [0.115, 0.205], atol=1e-12)
+
+
+def test_point_line_and_zero_margin():
+    point = SupportPolygon.from_points(np.array([[0.1, 0.2]]))
+    assert point.inset(0.05) is point
+    line = SupportPolygon.from_points(np.array([[0.0, 0.0], [0.2, 0.0]]))
+    np.testing.assert_allclose(np.sort(line.inset(0.01).vertices_in_world[:, 0]), [0.01, 0.19], atol=1e-12)
+    np.testing.assert_allclose(np.sort(line.inset(0.5).vertices_in_world[:, 0]), [0.05, 0.15], atol=1e-12)
+    sole = SupportPolygon.rectangle(np.zeros(2), 0.25, 0.15)
+    assert sole.inset(0.0) is sole
+    with pytest.raises(ValueError):
+        sole.inset(-0.01)
+
+
+def test_random_convex_polygons_move_each_edge_by_its_share():
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        poly = SupportPolygon(convex_hull(rng.uniform(-0.2, 0.2, (12, 2))))
+        margin = rng.uniform(0.0, 0.05)
+        inner = poly.inset(margin)
+        A, b = poly.halfspaces()
+        c = poly.center_in_world
+        # inside the original, and each original edge moved in by min(margin, half its distance from c)
+        assert np.all(inner.vertices_in_world @ A.T <= b + 1e-12)
+        shift = np.minimum(margin, 0.5 * (b - A @ c))
+        support_values = (inner.vertices_in_world @ A.T).max(axis=0)
+        assert np.all(support_values <= b - shift + 1e-9)
+        assert np.isclose(support_values, b - shift, atol=1e-9).sum() >= 3
+
+
+def test_the_controllers_view_is_cached_on_the_footprint_object():
+    view = SupportInset(0.01)
+    sole = SupportPolygon.rectangle(np.zeros(2), 0.25, 0.15)
+    first = view(sole)
+    assert view(sole) is first
+    other = SupportPolygon.rectangle(np.ones(2), 0.25, 0.15)
+    assert view(other) is not first
+    with pytest.raises(ValueError):
+        SupportInset(-1.0)
