@@ -80,6 +80,8 @@ AXES = ("x", "y")
 SLACK_REPORT_THRESHOLD = 1e-3
 SPLIT_DIRECTION_MIN_M = 0.002
 """A disc-shaped flywheel limit is re-split once the CP must move farther than this, in [m]."""
+SPLIT_HOLD_ANGLE_RATIO = 0.2
+"""The split is held while the upper-body tilt exceeds this fraction of its limit."""
 
 
 @dataclass(frozen=True)
@@ -103,8 +105,9 @@ class CpMpcParams:
             default: the robot's per-axis limits (``robot.flywheel``, from its joint ranges, 1.5 rad cap).
         torque_limit_shape, angle_limit_shape: ``"box"`` (each axis on its own) or ``"disc"`` (the magnitude);
             default: the robot's (torque a box, angle a disc). A disc is split between the two per-axis QPs
-            along the direction the CP must move (``FlywheelLimits.split_along``: the CP error plus the
-            estimated push's CP shift), re-chosen at each solve.
+            so that the flywheel's CP margins point where the CMP must go beyond the usable support
+            (``FlywheelLimits.split_for_margins``; the CP plus the estimated push's CP shift), re-chosen at
+            each solve while the upper body is near upright and held while it is tilted.
         flywheel_angle_margin: the plan keeps ``|theta| <= flywheel_angle_limit - margin`` at its knots, in
             [rad] (the angle between knots and the push estimate's lag overshoot slightly).
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
@@ -333,8 +336,11 @@ class CpMpcController(BalanceController):
         The x CP is moved by the torque about y and the pitch, the y CP by the torque about x and the roll.
         """
         if direction is None:
-            direction = np.array([1.0, 1.0])  # before any push: an even split
-        (tau_x, tau_y), (roll, pitch) = self.limits.split_along(direction)
+            direction = np.array([1.0, 1.0])  # before any push: a diagonal split
+        r = self.robot
+        (tau_x, tau_y), (roll, pitch) = self.limits.split_for_margins(
+            direction, r.flywheel_inertia_kgm2, r.mass_kg, r.gravity_mps2, r.omega_radps
+        )
         return (tau_y, tau_x), (pitch, roll)
 
     def _reset_counters(self) -> None:
@@ -476,8 +482,13 @@ class CpMpcController(BalanceController):
         The CMP that would hold the CP where it is: the CP plus the shift the estimated push asks for
         (``F / (m omega^2)``). The part the CoP cannot give is its distance outside the usable support; the
         split follows that direction once it exceeds ``SPLIT_DIRECTION_MIN_M`` (on a beam, a push across it
-        gets the roll, one along it little); below it the last split is kept.
+        gets the roll, one along it little); below it the last split is kept. The split is held while the
+        upper body is tilted by more than ``SPLIT_HOLD_ANGLE_RATIO`` of its limit: re-splitting a disc in the
+        middle of a recovery would shrink the budget of an axis already using it.
         """
+        tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
+        if self.limits.angle_ratio(tilt) > SPLIT_HOLD_ANGLE_RATIO:
+            return
         omega = self.robot.omega_radps
         xi = np.asarray(estimate.com_in_world)[:2] + np.asarray(estimate.com_velocity_in_world)[:2] / omega
         target = xi + np.asarray(force)[:2] / (self.robot.mass_kg * omega**2)

@@ -41,27 +41,17 @@ from typing import Any
 
 import numpy as np
 
-from surena_sim.flywheel import FlywheelLimits
+from surena_sim.flywheel import FlywheelLimits, flywheel_cp_margin
 from surena_sim.state import RobotParams
 from surena_sim.support import SupportPolygon, convex_hull
 
-
-def flywheel_cp_margin(
-    torque_limit_Nm: float,
-    angle_limit_rad: float,
-    inertia_kgm2: float,
-    mass_kg: float,
-    gravity_mps2: float,
-    omega_radps: float,
-) -> float:
-    """Flywheel CP margin ``d_fw = (tau / (m g)) (1 - exp(-omega t1))^2``, ``t1 = sqrt(theta I / tau)`` [m].
-
-    Zero when the torque, the angle limit or the inertia is zero (no hip strategy).
-    """
-    if torque_limit_Nm <= 0 or angle_limit_rad <= 0 or inertia_kgm2 <= 0:
-        return 0.0
-    t1 = math.sqrt(angle_limit_rad * inertia_kgm2 / torque_limit_Nm)
-    return torque_limit_Nm / (mass_kg * gravity_mps2) * (1.0 - math.exp(-omega_radps * t1)) ** 2
+__all__ = [
+    "CapturabilityBound",
+    "capturability_bound",
+    "flywheel_cp_margin",
+    "max_force_1d",
+    "ray_distance",
+]
 
 
 def max_force_1d(margin_m: float, push_duration_s: float, mass_kg: float, omega_radps: float) -> float:
