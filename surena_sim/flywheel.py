@@ -16,9 +16,9 @@ angle** (the paper's 1.5 rad limit is the lean of the upper body, whatever its d
 the ``lipm`` plant and ``cp_mpc`` all apply the same :class:`FlywheelLimits`.
 
 A per-axis controller (``cp_mpc`` solves one QP per axis) cannot express a disc. It splits the disc into a
-box whose corner lies on the disc (:meth:`FlywheelLimits.split`), with the split chosen so that the
-flywheel's CP margins point where the CMP must go (:meth:`FlywheelLimits.split_for_margins`); the bound
-maximises over all such splits.
+box whose corner lies on the disc (:meth:`FlywheelLimits.split`). The bound maximises over all splits;
+``cp_mpc`` takes the bound's best split for the direction of the push it estimates
+(:func:`surena_sim.stress.bound.best_split`).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import numpy as np
 SHAPES = ("box", "disc")
 
 MIN_SPLIT_RAD = 0.1
-"""Smallest split angle of :meth:`FlywheelLimits.split` away from an axis, in [rad]: the minor axis keeps
+"""Smallest split angle a controller uses, away from either axis, in [rad]: the minor axis keeps
 ``sin(0.1)`` (10 %) of its range, so a small error in the push direction never leaves it without any."""
 
 
@@ -122,55 +122,6 @@ class FlywheelLimits:
         torque = (tx, ty) if self.torque_shape == "box" else (tx * s, ty * c)
         angle = (ax, ay) if self.angle_shape == "box" else (ax * s, ay * c)
         return torque, angle
-
-    def split_for_margins(
-        self,
-        direction: np.ndarray,
-        inertia_kgm2: tuple[float, float],
-        mass_kg: float,
-        gravity_mps2: float,
-        omega_radps: float,
-    ) -> tuple[tuple[float, float], tuple[float, float]]:
-        """Return the split whose flywheel CP margins point along ``direction`` (see :meth:`split`).
-
-        The box of CP margins ``(d_fw_x(phi), d_fw_y(phi))`` (:func:`flywheel_cp_margin`, x from the torque
-        about y, the pitch and ``I_y``; y from x, the roll and ``I_x``) has its corner on the ray along
-        ``direction`` when ``d_fw_x |d_y| = d_fw_y |d_x|``: solved for ``phi`` by bisection (``d_fw_x``
-        falls and ``d_fw_y`` grows with ``phi``), kept ``MIN_SPLIT_RAD`` away from either axis. For a point
-        contact this is the split of the capturability bound; with both limits boxes there is nothing to
-        split.
-
-        Args:
-            direction: horizontal direction the flywheel must move the CMP, shape ``(2,)``.
-            inertia_kgm2: ``(I_x, I_y)``, in [kg m^2].
-            mass_kg: the robot's mass, in [kg].
-            gravity_mps2: gravity, in [m/s^2].
-            omega_radps: the LIPM's natural frequency, in [1/s].
-
-        """
-        d = np.abs(np.asarray(direction, dtype=float)[:2])
-        lo, hi = MIN_SPLIT_RAD, 0.5 * math.pi - MIN_SPLIT_RAD
-        if not np.any(d) or (self.torque_shape == "box" and self.angle_shape == "box"):
-            return self.split(0.25 * math.pi)
-        ix, iy = inertia_kgm2
-
-        def excess(phi: float) -> float:  # > 0: the x margin is too large for the direction
-            (tau_x, tau_y), (roll, pitch) = self.split(phi)
-            d_x = flywheel_cp_margin(tau_y, pitch, iy, mass_kg, gravity_mps2, omega_radps)
-            d_y = flywheel_cp_margin(tau_x, roll, ix, mass_kg, gravity_mps2, omega_radps)
-            return d_x * d[1] - d_y * d[0]
-
-        if excess(lo) <= 0:
-            return self.split(lo)
-        if excess(hi) >= 0:
-            return self.split(hi)
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            if excess(mid) > 0:
-                lo = mid
-            else:
-                hi = mid
-        return self.split(0.5 * (lo + hi))
 
     def to_dict(self) -> dict[str, object]:
         """Plain-JSON dict (for ``stress.json`` and ``surena-sim model``)."""

@@ -70,8 +70,9 @@ from surena_controllers.cp_mpc.qp import (
 
 from surena_sim.controller import BalanceCommand, BalanceController
 from surena_sim.disturbance import PushEstimator
-from surena_sim.flywheel import SHAPES, FlywheelLimits
+from surena_sim.flywheel import MIN_SPLIT_RAD, SHAPES, FlywheelLimits
 from surena_sim.state import RobotParams, StateEstimate
+from surena_sim.stress.bound import best_split
 from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset, SupportPolygon
 
 _LOG = logging.getLogger(__name__)
@@ -288,6 +289,7 @@ class CpMpcController(BalanceController):
         self.limits = p.flywheel_limits(robot)
         self.usable_support = SupportInset(p.support_margin)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
+        self._split_cache: dict[tuple[int, bytes], float] = {}
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.axes: list[_AxisSolver] = []
         for i in range(2):
@@ -330,18 +332,32 @@ class CpMpcController(BalanceController):
         self.recorded_qps: list[tuple[int, QpData]] = []
         self._reset_counters()
 
-    def _axis_limits(self, direction: np.ndarray | None) -> tuple[tuple[float, float], tuple[float, float]]:
-        """Per CP axis ``(x, y)``: torque and angle limits, the disc-shaped ones split along ``direction``.
+    def _axis_limits(
+        self, direction: np.ndarray | None, support: SupportPolygon | None = None
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Per CP axis ``(x, y)``: torque and angle limits, the disc-shaped ones split for ``direction``.
 
         The x CP is moved by the torque about y and the pitch, the y CP by the torque about x and the roll.
         """
-        if direction is None:
-            direction = np.array([1.0, 1.0])  # before any push: a diagonal split
-        r = self.robot
-        (tau_x, tau_y), (roll, pitch) = self.limits.split_for_margins(
-            direction, r.flywheel_inertia_kgm2, r.mass_kg, r.gravity_mps2, r.omega_radps
-        )
+        phi = 0.25 * math.pi  # before any push: the diagonal
+        if direction is not None and support is not None:
+            phi = self._best_split(direction, support)
+        (tau_x, tau_y), (roll, pitch) = self.limits.split(phi)
         return (tau_y, tau_x), (pitch, roll)
+
+    def _best_split(self, direction: np.ndarray, support: SupportPolygon) -> float:
+        """Return the bound's best split for a push along ``direction`` (cached per 1 deg and shape)."""
+        angle = round(math.degrees(math.atan2(float(direction[1]), float(direction[0])))) % 360
+        rel = support.vertices_in_world - support.center_in_world
+        key = (angle, np.round(rel, 3).tobytes())
+        phi = self._split_cache.get(key)
+        if phi is None:
+            u = np.array([math.cos(math.radians(angle)), math.sin(math.radians(angle))])
+            phi, _ = best_split(self.limits, rel, u, self.robot, min_split_rad=MIN_SPLIT_RAD)
+            if len(self._split_cache) > 4096:
+                self._split_cache.clear()
+            self._split_cache[key] = phi
+        return phi
 
     def _reset_counters(self) -> None:
         self._t_solve = -np.inf
@@ -477,24 +493,28 @@ class CpMpcController(BalanceController):
         return dict(diag)
 
     def _update_split(self, estimate: StateEstimate, force: np.ndarray, support: SupportPolygon) -> None:
-        """Re-split the disc-shaped limits along where the flywheel must move the CMP, once that is clear.
+        """Re-split the disc-shaped limits for the push it estimates, or else for the CP error.
 
-        The CMP that would hold the CP where it is: the CP plus the shift the estimated push asks for
-        (``F / (m omega^2)``). The part the CoP cannot give is its distance outside the usable support; the
-        split follows that direction once it exceeds ``SPLIT_DIRECTION_MIN_M`` (on a beam, a push across it
-        gets the roll, one along it little); below it the last split is kept. The split is held while the
+        The split is the capturability bound's best one for a push along the estimated push (once its
+        horizontal magnitude exceeds ``push_resolve_threshold``) on the usable support; without a push, for a
+        push along the CP error (once it exceeds ``SPLIT_DIRECTION_MIN_M``: a CP left at an edge needs the
+        flywheel of that axis to come back); otherwise the last split is kept. The split is held while the
         upper body is tilted by more than ``SPLIT_HOLD_ANGLE_RATIO`` of its limit: re-splitting a disc in the
         middle of a recovery would shrink the budget of an axis already using it.
         """
         tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
         if self.limits.angle_ratio(tilt) > SPLIT_HOLD_ANGLE_RATIO:
             return
-        omega = self.robot.omega_radps
-        xi = np.asarray(estimate.com_in_world)[:2] + np.asarray(estimate.com_velocity_in_world)[:2] / omega
-        target = xi + np.asarray(force)[:2] / (self.robot.mass_kg * omega**2)
-        direction = target - support.closest_point(target)
-        if float(np.hypot(direction[0], direction[1])) > SPLIT_DIRECTION_MIN_M:
-            self._axis_torque, self._axis_angle = self._axis_limits(direction)
+        direction = np.asarray(force, dtype=float)[:2]
+        if float(np.hypot(direction[0], direction[1])) <= self.params.push_resolve_threshold:
+            omega = self.robot.omega_radps
+            xi = (
+                np.asarray(estimate.com_in_world)[:2] + np.asarray(estimate.com_velocity_in_world)[:2] / omega
+            )
+            direction = xi - np.asarray(support.center_in_world)[:2]
+            if float(np.hypot(direction[0], direction[1])) <= SPLIT_DIRECTION_MIN_M:
+                return
+        self._axis_torque, self._axis_angle = self._axis_limits(direction, support)
 
     def _shifted_knots(self, ax: _AxisSolver, dt: float) -> tuple[np.ndarray, np.ndarray]:
         times = self.knot_times_s + dt

@@ -164,6 +164,47 @@ def _total_margin(rel: np.ndarray, box_half: tuple[float, float], u: np.ndarray)
     return ray_distance((rel[:, None, :] + box[None, :, :]).reshape(-1, 2), u)
 
 
+def best_split(
+    limits: FlywheelLimits,
+    support_rel_vertices: np.ndarray,
+    direction: np.ndarray,
+    robot: RobotParams,
+    min_split_rad: float = 0.0,
+) -> tuple[float, float]:
+    """Find the split of the disc-shaped flywheel budgets that lets the CMP go farthest along ``direction``.
+
+    Args:
+        limits: the flywheel limits (with both limits boxes there is nothing to split: ``phi = 0``).
+        support_rel_vertices: the support polygon relative to the CP reference, shape ``(K, 2)`` in [m].
+        direction: unit horizontal direction, shape ``(2,)``.
+        robot: mass, gravity, LIPM frequency and the flywheel inertia ``(I_x, I_y)``.
+        min_split_rad: keep ``phi`` in ``[min_split, pi/2 - min_split]`` (a controller leaves each axis a
+            little of the budget; the bound uses 0).
+
+    Returns:
+        ``(phi, margin)``: the split angle in [rad] (:meth:`FlywheelLimits.split`) and the ray distance
+        from the reference to the boundary of support + flywheel box along ``direction``, in [m].
+
+    """
+    inertia = (float(robot.flywheel_inertia_kgm2[0]), float(robot.flywheel_inertia_kgm2[1]))
+    rel = np.asarray(support_rel_vertices, dtype=float).reshape(-1, 2)
+    u = np.asarray(direction, dtype=float)
+    lo, hi = float(min_split_rad), 0.5 * math.pi - float(min_split_rad)
+    if limits.torque_shape == "box" and limits.angle_shape == "box":
+        return 0.0, _total_margin(rel, _flywheel_box(limits, 0.0, robot, inertia), u)
+    coarse = np.linspace(lo, hi, SPLIT_SAMPLES + 1)
+    scores = [_total_margin(rel, _flywheel_box(limits, p, robot, inertia), u) for p in coarse]
+    k = int(np.argmax(scores))
+    step = (hi - lo) / SPLIT_SAMPLES
+    fine = np.linspace(max(lo, coarse[k] - step), min(hi, coarse[k] + step), 41)
+    best_phi, best = float(coarse[k]), float(scores[k])
+    for phi in fine:
+        d = _total_margin(rel, _flywheel_box(limits, float(phi), robot, inertia), u)
+        if d > best + 1e-15:
+            best_phi, best = float(phi), d
+    return best_phi, best
+
+
 def capturability_bound(
     robot: RobotParams,
     support: SupportPolygon,
@@ -197,21 +238,8 @@ def capturability_bound(
     u = np.array([math.cos(a), math.sin(a)])
     rel = support.vertices_in_world - support.center_in_world
     d_support = ray_distance(rel, u)
-    if lim.torque_shape == "box" and lim.angle_shape == "box":
-        phis = [0.0]
-    else:
-        coarse = np.linspace(0.0, 0.5 * math.pi, SPLIT_SAMPLES + 1)
-        scores = [_total_margin(rel, _flywheel_box(lim, p, robot, inertia), u) for p in coarse]
-        k = int(np.argmax(scores))
-        step = 0.5 * math.pi / SPLIT_SAMPLES
-        fine = np.linspace(max(0.0, coarse[k] - step), min(0.5 * math.pi, coarse[k] + step), 41)
-        phis = [*coarse.tolist(), *fine.tolist()]
-    best_phi, best_box, d_total = 0.0, (0.0, 0.0), -1.0
-    for phi in phis:
-        box = _flywheel_box(lim, phi, robot, inertia)
-        d = _total_margin(rel, box, u)
-        if d > d_total + 1e-15:
-            best_phi, best_box, d_total = float(phi), box, d
+    best_phi, d_total = best_split(lim, rel, u, robot)
+    best_box = _flywheel_box(lim, best_phi, robot, inertia)
     force = max_force_1d(d_total, push_duration_s, m, w)
     return CapturabilityBound(
         angle_deg=float(angle_deg),
