@@ -461,13 +461,14 @@ def _version(dist: str) -> str | None:
 
 
 def versions() -> dict[str, str | None]:
-    """Versions of the simulator stack: mujoco, pinocchio, proxsuite, surena_sim."""
-    from surena_sim import __version__
+    """Versions of the simulator stack: mujoco, pinocchio, proxsuite (and which of its builds), surena_sim."""
+    from surena_sim import __version__, proxsuite_build
 
     return {
         "mujoco": _version("mujoco"),
         "pinocchio": _version("pin"),
         "proxsuite": _version("proxsuite"),
+        "proxsuite_build": proxsuite_build.loaded_build(),
         "surena_sim": __version__,
     }
 

@@ -16,7 +16,8 @@ import time
 from typing import NamedTuple
 
 import numpy as np
-import proxsuite
+
+from surena_sim.proxsuite_build import proxqp
 
 _LOG = logging.getLogger(__name__)
 
@@ -74,7 +75,7 @@ class ProxQpWorkspace:
     def __init__(self, eps_abs: float = 1e-5, max_iter: int = 200) -> None:
         self._eps_abs = eps_abs
         self._max_iter = max_iter
-        self._qp: proxsuite.proxqp.dense.QP | None = None
+        self._qp: proxqp.dense.QP | None = None
         self._dims: tuple[int, int, int] | None = None
         self._solved_once = False
         self.inits = 0
@@ -82,12 +83,12 @@ class ProxQpWorkspace:
 
     def _new_solver(self, problem: WbcProblem) -> None:
         n, n_eq, n_in = problem.H.shape[0], problem.A.shape[0], problem.C.shape[0]
-        qp = proxsuite.proxqp.dense.QP(n, n_eq, n_in)
+        qp = proxqp.dense.QP(n, n_eq, n_in)
         qp.settings.eps_abs = self._eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = self._max_iter
         qp.settings.verbose = False
-        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.init(problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u)
         self._qp = qp
         self._dims = (n, n_eq, n_in)
@@ -127,7 +128,7 @@ class ProxQpWorkspace:
                 self._new_solver(problem)
             self._qp.solve()
             results = self._qp.results
-            ok = results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+            ok = results.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED
             x = np.array(results.x)
             iterations = int(results.info.iter)
         except (RuntimeError, ValueError) as exc:  # a malformed problem: report as a failed solve

@@ -31,8 +31,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from proxsuite import proxqp
 from surena_controllers.cp_mpc.model import N_INPUTS, TAU, THETA, XI, C, H, P, Prediction
+
+from surena_sim.proxsuite_build import proxqp
 
 TERMINALS = ("paper", "capturable")
 INF = 1e20
