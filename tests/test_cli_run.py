@@ -9,11 +9,6 @@ import sys
 
 import pytest
 
-from surena_sim.plants import plant_available
-
-LIPM_MISSING = plant_available("lipm")
-needs_lipm = pytest.mark.skipif(LIPM_MISSING is not None, reason=f"lipm plant unavailable: {LIPM_MISSING}")
-
 
 def cli(*args: str, cwd=None) -> subprocess.CompletedProcess:
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
@@ -27,7 +22,6 @@ def cli(*args: str, cwd=None) -> subprocess.CompletedProcess:
     )
 
 
-@needs_lipm
 def test_recovered_exits_0_and_prints_where_the_files_are(tmp_path):
     out = tmp_path / "rock"
     proc = cli("run", "paper-rock", "--set", "sim.plant=lipm", "--out", str(out))
@@ -42,7 +36,6 @@ def test_recovered_exits_0_and_prints_where_the_files_are(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
-@needs_lipm
 def test_not_recovered_exits_1_and_set_changes_the_run(tmp_path):
     """The ankle alone cannot hold a point contact against a push: exit 1; the --set push is applied."""
     proc = cli(
@@ -58,7 +51,6 @@ def test_not_recovered_exits_1_and_set_changes_the_run(tmp_path):
     assert summary["seed"] == 4
 
 
-@needs_lipm
 def test_duration_shortcut_and_allow_short(tmp_path):
     proc = cli("run", "quiet-stance", "--set", "sim.plant=lipm", "--duration", "0.5", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr

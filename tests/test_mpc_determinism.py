@@ -1,8 +1,9 @@
-"""The MPC is reproducible bit for bit across processes (ProxQP AVX-512 rounding follows the heap layout).
+"""The MPC is reproducible bit for bit across processes, and the optional active-set polish is exact.
 
-The same scenario run in two processes with different ``PYTHONHASHSEED`` (a different heap history) gave
-trace files differing by ~1e-11 from the first solve after the push; each ProxQP solution is now refined on
-its active set (``qp.polish``), which depends only on the data and that set.
+With proxsuite's AVX-512 build the same scenario run in two processes with different ``PYTHONHASHSEED`` (a
+different heap history) gave trace files differing by ~1e-11 from the first solve after the push; the
+package now solves with proxsuite's plain build (``surena_sim.proxsuite_build``), whose results do not
+follow the heap layout. ``qp.polish`` (refinement on the active set, off by default) stays available.
 """
 
 import os

@@ -9,8 +9,8 @@ import pytest
 
 from surena_sim.output.atomic import atomic_path, atomic_write_text
 from surena_sim.output.trace import COLUMNS, format_trace_csv, read_trace_csv, write_trace_csv
-from surena_sim.plants import plant_available
 from surena_sim.scenario import load_scenario
+from surena_sim.scene import build_scene, nominal_support_polygon
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -85,13 +85,6 @@ def test_plot_is_a_valid_png(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["plot.png"]
 
 
-MODEL_MISSING = None
-try:
-    from surena_sim.scene import build_scene, nominal_support_polygon
-except Exception as exc:
-    MODEL_MISSING = f"{type(exc).__name__}: {exc}"
-
-
 def _read_video(path):
     import imageio_ffmpeg
     import mediapy
@@ -100,7 +93,6 @@ def _read_video(path):
     return np.asarray(mediapy.read_video(path))
 
 
-@pytest.mark.skipif(MODEL_MISSING is not None, reason=f"scene builder unavailable: {MODEL_MISSING}")
 def test_video_renders_states_with_overlays(tmp_path):
     from surena_sim.output.video import FrameOverlay, render_video
 
@@ -143,10 +135,6 @@ def test_render_video_checks_lengths(tmp_path):
         render_video(tmp_path / "v.mp4", None, [np.zeros(3)], [])
 
 
-MUJOCO_MISSING = plant_available("mujoco")
-
-
-@pytest.mark.skipif(MUJOCO_MISSING is not None, reason=f"mujoco plant unavailable: {MUJOCO_MISSING}")
 def test_run_with_video_writes_the_frames_it_should(tmp_path):
     from surena_sim import runner
 
@@ -161,8 +149,6 @@ def test_run_with_video_writes_the_frames_it_should(tmp_path):
 
 
 def test_lipm_runs_skip_the_video(tmp_path, caplog):
-    if plant_available("lipm") is not None:
-        pytest.skip(f"lipm plant unavailable: {plant_available('lipm')}")
     from surena_sim import runner
 
     result = runner.run(

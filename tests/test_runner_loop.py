@@ -10,7 +10,6 @@ from test_runner_fakes import FakeCpController, FakeLipmPlant
 
 from surena_sim import runner
 from surena_sim.errors import ControllerError, ScenarioError
-from surena_sim.plants import plant_available
 from surena_sim.scenario import load_scenario
 from surena_sim.support import SupportPolygon
 
@@ -199,12 +198,9 @@ def _patch_fakes(monkeypatch):
 # The real plants
 # ---------------------------------------------------------------------------------------------------------
 
-LIPM_MISSING = plant_available("lipm")
-MUJOCO_MISSING = plant_available("mujoco")
 BUNDLED = ["quiet-stance", "paper-double-support", "paper-lumber", "paper-rock"]
 
 
-@pytest.mark.skipif(LIPM_MISSING is not None, reason=f"lipm plant unavailable: {LIPM_MISSING}")
 @pytest.mark.parametrize("name", BUNDLED)
 def test_every_bundled_scenario_recovers_on_the_lipm_plant(name):
     """The paper's claim, on the paper's own abstract model: every bundled push is recovered (full 7 s)."""
@@ -218,7 +214,6 @@ def test_every_bundled_scenario_recovers_on_the_lipm_plant(name):
         assert s["max_cp_error_m"] > 0.005
 
 
-@pytest.mark.skipif(LIPM_MISSING is not None, reason=f"lipm plant unavailable: {LIPM_MISSING}")
 def test_same_scenario_and_seed_give_identical_trace_on_lipm(tmp_path):
     """Bit-identical with a controller that has no QP (ankle_cp), sensor noise drawn from the seed."""
     args = {
@@ -242,18 +237,15 @@ def _max_trace_difference(a, b) -> float:
     return worst
 
 
-@pytest.mark.skipif(LIPM_MISSING is not None, reason=f"lipm plant unavailable: {LIPM_MISSING}")
-def test_cp_mpc_runs_reproduce_to_solver_precision_on_lipm():
-    """cp_mpc on the rock: ProxQP is not bit-reproducible (identical inputs gave solutions 2e-11 apart in
-    some runs), so the traces are compared to a tolerance far below anything physical."""
+def test_cp_mpc_runs_reproduce_bit_for_bit_on_lipm():
+    """cp_mpc on the rock, the full 7 s: ProxQP's plain build is reproducible, so the traces are equal."""
     args = {"overrides": ["sim.plant=lipm"], "progress": False, "write_outputs": False, "seed": 3}
     a = runner.run("paper-rock", **args)
     b = runner.run("paper-rock", **args)
-    assert _max_trace_difference(a, b) < 1e-6
+    assert _max_trace_difference(a, b) == 0.0
     assert a.summary["recovered"] == b.summary["recovered"]
 
 
-@pytest.mark.skipif(LIPM_MISSING is not None, reason=f"lipm plant unavailable: {LIPM_MISSING}")
 def test_bad_controller_params_fail_before_anything_is_written(tmp_path):
     with pytest.raises(ControllerError, match=r"nonsense"):
         runner.run(
@@ -271,7 +263,6 @@ def _short(name: str) -> list[str]:
     )
 
 
-@pytest.mark.skipif(MUJOCO_MISSING is not None, reason=f"mujoco plant unavailable: {MUJOCO_MISSING}")
 @pytest.mark.parametrize("name", BUNDLED)
 def test_every_bundled_scenario_runs_on_the_mujoco_plant(name):
     result = runner.run(name, overrides=_short(name), write_outputs=False, progress=False)
@@ -291,14 +282,12 @@ def test_every_bundled_scenario_runs_on_the_mujoco_plant(name):
         assert s["push_impulse_Ns"] == pytest.approx(list(np.asarray(push.force) * push.duration), rel=1e-6)
 
 
-@pytest.mark.skipif(MUJOCO_MISSING is not None, reason=f"mujoco plant unavailable: {MUJOCO_MISSING}")
 def test_same_scenario_and_seed_reproduce_on_mujoco(tmp_path):
-    """Same seed, same trace: to solver precision (the whole-body QP and the MPC run on ProxQP, which is not
-    bit-reproducible); MuJoCo itself is deterministic."""
+    """Same seed, same trace, bit for bit (MuJoCo is deterministic, ProxQP's plain build too)."""
     args = {"overrides": _short("paper-rock"), "progress": False, "seed": 1, "write_outputs": False}
     a = runner.run("paper-rock", **args)
     b = runner.run("paper-rock", **args)
-    assert _max_trace_difference(a, b) < 1e-6
+    assert _max_trace_difference(a, b) == 0.0
 
 
 def test_a_controller_that_fails_at_once_still_writes_every_file(tmp_path, monkeypatch):

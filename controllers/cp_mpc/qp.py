@@ -373,13 +373,13 @@ class SolveResult:
 
 
 def polish(data: QpData, z: np.ndarray, z_mult: np.ndarray, tol: float) -> np.ndarray | None:
-    """Re-solve the KKT system of the active set of an approximate solution: a deterministic refinement.
+    """Re-solve the KKT system of the active set of an approximate solution: an exact refinement.
 
-    ProxQP's AVX-512 build rounds differently depending on where its internal buffers lie in memory (the
-    vectorised kernels peel loops to a 64-byte boundary; the heap only guarantees 16 bytes), so the same
-    QP gives solutions that differ by ~1e-12 from one process to the next (the heap layout follows, among
-    others, ``PYTHONHASHSEED``). The exact solution of the equality-constrained problem on the active set
-    depends only on the data and on that (discrete) set, so runs are reproducible bit for bit.
+    The exact solution of the equality-constrained problem on the active set depends only on the data and
+    on that (discrete) set, not on the rounding of the iterations that found it. It was the workaround for
+    proxsuite's vectorised builds, whose results follow the heap layout; the package now solves with the
+    plain build (:mod:`surena_sim.proxsuite_build`), which is reproducible by itself, so the workspace no
+    longer polishes by default (``use_polish``): it costs more than the solve.
 
     Args:
         data: the QP.
@@ -461,8 +461,9 @@ class ProxQpWorkspace:
     augmented Lagrangian may need thousands of iterations) when it is installed, else by ProxQP from
     scratch; the next solve then starts ProxQP cold. If that fails too the result is marked ``failed`` (the
     caller decides what to command). ``eps_abs`` is not loosened (NOTES numerics); ``max_iter`` (outer
-    iterations) is kept small so that a failing warm solve costs little. Every ProxQP solution is refined on
-    its active set (:func:`polish`, ``use_polish``) so that runs are reproducible across processes.
+    iterations) is kept small so that a failing warm solve costs little. ``use_polish`` refines every ProxQP
+    solution on its active set (:func:`polish`); off by default: with proxsuite's plain build
+    (:mod:`surena_sim.proxsuite_build`) the solves are reproducible across processes without it.
     """
 
     def __init__(self, n: int, n_eq: int, n_in: int, eps_abs: float = 1e-7, max_iter: int = 30) -> None:
@@ -480,8 +481,9 @@ class ProxQpWorkspace:
         self._initialised = False
         self._cold_next = False
         self.use_daqp_fallback = True
-        # refine every ProxQP solution on its active set (see :func:`polish`): reproducible runs
-        self.use_polish = True
+        # refine every ProxQP solution on its active set (see :func:`polish`)? The plain build needs no
+        # refinement to be reproducible, and the refinement costs twice the solve
+        self.use_polish = False
         self.polish_tol = 10.0 * eps_abs
         self.n_cold = 0
         self.n_failed = 0
