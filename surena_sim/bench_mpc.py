@@ -4,10 +4,12 @@ One closed-loop run on the ``lipm`` plant (a push on the rock, the point contact
 axes) records every QP the controller solves. The ``n_solves`` consecutive QPs per axis from the push on
 are then solved again, in the same order and on the same data: by a fresh warm-started ProxQP workspace
 (the controller's configuration: ``update`` + ``WARM_START_WITH_PREVIOUS_RESULT``; ``proxqp_warm`` is the
-solver alone, ``proxqp_warm_polished`` adds the active-set polish the controller applies so that its results
-do not depend on proxsuite's buffer alignment), and cold by quadprog
+solver as the controller runs it, ``proxqp_warm_polished`` adds the optional active-set polish, which the
+controller no longer applies: proxsuite's plain build is reproducible without it), and cold by quadprog
 and daqp (both active-set solvers; optional test dependencies, reported as missing if absent). Times are
-wall-clock per QP (one axis), in microseconds.
+wall-clock per QP (one axis), in microseconds. ``in_run_controller_solve_us`` is the controller's whole
+solve (both axes) per solve of the run, ``in_run_cold_us`` the cold solvers on the same QPs (both axes
+summed) and ``in_run_over_best_cold_median`` the ratio of the medians (the goal: at most 1).
 """
 
 from __future__ import annotations
@@ -181,6 +183,48 @@ def run_mpc_benchmark(n_solves: int = 300, repeats: int = 3) -> dict[str, Any]:
                 ratios[axis] = out["solvers"][key][axis]["median"] / min(cold)
         out[f"{key}_over_best_cold_median"] = ratios
     out["first_push_solve_index"] = first_push_solve
+    # the in-run solve against the best cold solver on the same QPs: every solve of the run, both axes
+    out.update(_in_run_against_cold(controller.recorded_qps, in_run_us, solvers, repeats))
+    return out
+
+
+def _in_run_against_cold(
+    recorded: list[tuple[int, QpData]],
+    in_run_us: list[float],
+    solvers: dict[str, Callable[[QpData], np.ndarray] | None],
+    repeats: int,
+) -> dict[str, Any]:
+    """Cold solves of every QP the run solved, summed over the axes per solve, against the in-run times.
+
+    ``in_run_us[k]`` is the controller's solve ``k`` (both axes, the workspace's whole ``solve``: update,
+    ProxQP, fallbacks). Each cold solver is timed on the same QPs, the fastest of ``repeats`` per QP.
+    """
+    n_axes = len({axis for axis, _ in recorded})
+    per_solve = [recorded[k : k + n_axes] for k in range(0, len(recorded), n_axes)]
+    out: dict[str, Any] = {"in_run_cold_us": {}}
+    best_cold_median = np.inf
+    best_cold = None
+    for name, solve in solvers.items():
+        if solve is None:
+            continue
+        totals = []
+        for qps in per_solve:
+            total = 0.0
+            for _, d in qps:
+                t_best = np.inf
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    solve(d)
+                    t_best = min(t_best, (time.perf_counter() - t0) * 1e6)
+                total += t_best
+            totals.append(total)
+        stats = _stats(totals)
+        out["in_run_cold_us"][name] = stats
+        if stats["median"] < best_cold_median:
+            best_cold_median, best_cold = stats["median"], name
+    if best_cold is not None:
+        out["in_run_best_cold"] = best_cold
+        out["in_run_over_best_cold_median"] = float(np.median(in_run_us)) / best_cold_median
     return out
 
 

@@ -124,6 +124,31 @@ def run_wbc_benchmark(
     }
 
 
+#: the scenes of :func:`run_wbc_benchmarks`: each terrain with its paper stance
+SCENES = (("rock", "right"), ("lumber", "right"), ("floor", "both"))
+#: the goal on ``tick_over_step`` (issue 12; the moonshot is 5)
+TICK_OVER_STEP_GOAL = 10.0
+
+
+def run_wbc_benchmarks(ticks: int = 2000, controller: str = "cp_mpc") -> dict[str, Any]:
+    """Run :func:`run_wbc_benchmark` on every terrain (:data:`SCENES`).
+
+    Returns:
+        ``{"terrains": {terrain: run_wbc_benchmark(...)}, "tick_over_step": worst terrain's ratio,
+        "real_time_factor": worst terrain's factor, "worst_terrain", "goal_tick_over_step"}``.
+
+    """
+    per_terrain = {t: run_wbc_benchmark(t, s, ticks, controller) for t, s in SCENES}
+    worst = max(per_terrain, key=lambda t: per_terrain[t]["tick_over_step"])
+    return {
+        "tick_over_step": per_terrain[worst]["tick_over_step"],
+        "real_time_factor": min(r["real_time_factor"] for r in per_terrain.values()),
+        "worst_terrain": worst,
+        "goal_tick_over_step": TICK_OVER_STEP_GOAL,
+        "terrains": per_terrain,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m surena_sim.bench_wbc [--terrain T --support S | --all] [--ticks N]``: print the JSON."""
     import argparse
@@ -136,15 +161,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--support", default="right", help="stance (default: right)")
     parser.add_argument("--ticks", type=int, default=2000, help="timed control ticks (default: 2000)")
     parser.add_argument("--controller", default="cp_mpc", help="balance controller (default: cp_mpc)")
-    parser.add_argument(
-        "--all",
-        action="store_true",
-        help="the rock (right foot) and the floor (both feet) one after the other",
-    )
+    parser.add_argument("--all", action="store_true", help="every terrain with its paper stance (SCENES)")
     args = parser.parse_args(argv)
-    scenes = [("rock", "right"), ("floor", "both")] if args.all else [(args.terrain, args.support)]
-    results = [run_wbc_benchmark(t, s, args.ticks, args.controller) for t, s in scenes]
-    print(json.dumps(results[0] if len(results) == 1 else results, indent=2))
+    if args.all:
+        result = run_wbc_benchmarks(args.ticks, args.controller)
+    else:
+        result = run_wbc_benchmark(args.terrain, args.support, args.ticks, args.controller)
+    print(json.dumps(result, indent=2))
     return 0
 
 

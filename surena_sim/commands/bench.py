@@ -16,7 +16,7 @@ _LOG = logging.getLogger(__name__)
 
 BENCHMARKS = {
     "mpc": ("surena_sim.bench_mpc", "run_mpc_benchmark"),
-    "wbc": ("surena_sim.bench_wbc", "run_wbc_benchmark"),
+    "wbc": ("surena_sim.bench_wbc", "run_wbc_benchmarks"),
 }
 
 
