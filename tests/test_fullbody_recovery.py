@@ -31,6 +31,7 @@ def _assert_recovered(s: dict) -> None:
     assert s["wbc_solve_us"]["median"] > 0.0
 
 
+@pytest.mark.slow
 def test_paper_rock_recovers_with_the_hip_strategy() -> None:
     """Point contact, push (140, 100) N for 0.05 s: recovered over 6 s after the push; the measured CMP leaves
     the support (a point) while the measured CoP stays on it: the hip strategy did the work."""
@@ -42,6 +43,7 @@ def test_paper_rock_recovers_with_the_hip_strategy() -> None:
     assert max(s["max_flywheel_torque_Nm"]) > 10.0
 
 
+@pytest.mark.slow
 def test_paper_rock_recovers_from_the_mirrored_push() -> None:
     """The push reversed, (-140, -100) N: the pelvis pitches backward and the lifted leg's hip flexes towards
     its range; recovered too (the lifted-foot task must not pin the leg)."""
@@ -57,6 +59,7 @@ def test_paper_rock_fails_without_the_hip_strategy() -> None:
     assert not s["recovered"]
 
 
+@pytest.mark.slow
 def test_paper_double_support_recovers() -> None:
     """Both feet, push (360, 140) N for 0.05 s: recovered over 6 s after the push, CoP inside the polygon."""
     s = _summary("paper-double-support")
@@ -72,6 +75,7 @@ def test_quiet_stance_holds_still() -> None:
     assert s["max_cp_error_m"] < 1e-3 and s["max_torso_tilt_rad"] < 0.01
 
 
+@pytest.mark.slow
 def test_paper_lumber_recovers_with_the_lateral_hip_strategy() -> None:
     """Line contact (2 cm beam along x), push (350, 100) N for 0.05 s: recovered over 6 s after the push; on
     the lateral axis the measured CMP leaves the beam's strip while the measured CoP stays on it."""

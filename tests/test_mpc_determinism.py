@@ -48,6 +48,7 @@ def _run_in_subprocess(out_dir, hash_seed: int, ballast: int) -> bytes:
     return (out_dir / "trace.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_lipm_paper_rock_trace_identical_across_hash_seeds(tmp_path):
     """Different hash seeds and heap ballast: before the fix about half such pairs differed."""
     traces = [_run_in_subprocess(tmp_path / f"run{k}", hash_seed=k + 1, ballast=k) for k in range(4)]

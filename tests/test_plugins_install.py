@@ -78,6 +78,7 @@ def shell_commands(section: str) -> list[list[str]]:
     return commands
 
 
+@pytest.mark.slow
 def test_readme_example_installs_and_runs_by_name(tmp_path) -> None:
     section = readme_section()
     (module,) = code_blocks(section, "python")
@@ -104,6 +105,7 @@ def test_readme_example_installs_and_runs_by_name(tmp_path) -> None:
     assert (tmp_path / "runs" / "stress-paper-double-support-my_cp" / "stress.csv").exists()
 
 
+@pytest.mark.slow
 def test_example_package_is_found_by_name_after_pip_install(tmp_path) -> None:
     target = tmp_path / "site"
     project = tmp_path / "pd_cmp_plugin"  # a copy: building in place would leave build/ in the repo

@@ -58,6 +58,7 @@ def _digests(plant: str, hash_seed: int, ballast: int, repeats: int, names: list
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plant", ["mujoco", "lipm"])
 def test_every_bundled_scenario_is_bit_identical_in_one_process_and_across_processes(plant):
     first = _digests(plant, hash_seed=1, ballast=0, repeats=2, names=BUNDLED)

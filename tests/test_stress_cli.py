@@ -64,6 +64,7 @@ def test_outputs_have_the_contract_columns_and_bound(tmp_path) -> None:
     assert (out / "stress.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_serial_answer(tmp_path) -> None:
     from dask.distributed import Client, LocalCluster
 
@@ -86,6 +87,7 @@ def test_dask_cluster_gives_the_serial_answer(tmp_path) -> None:
     ]
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume_loses_and_redoes_nothing(tmp_path) -> None:
     args = [*ROCK, "--angles", "0,90,225", "--tolerance", "20", "--backend", "serial"]
     reference = cli(*args, "--out", str(tmp_path / "ref"))

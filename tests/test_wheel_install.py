@@ -56,6 +56,7 @@ def _run(cmd: list[str], cwd: Path, timeout: float = 240) -> subprocess.Complete
     return proc
 
 
+@pytest.mark.slow
 def test_wheel_installs_and_loads_its_data(tmp_path):
     pytest.importorskip("build")
     src = tmp_path / "src"
