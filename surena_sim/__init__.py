@@ -6,7 +6,14 @@ Public API: :func:`run` (one scenario, returns a :class:`~surena_sim.runner.Resu
 
 from __future__ import annotations
 
+import os
 from typing import Any
+
+# One BLAS thread unless the user chose otherwise (read when a BLAS library loads: scipy's loads after this).
+# The package's matrices are tiny; with OpenBLAS's default of one thread per core, each of the MPC's 60
+# ``scipy.linalg.expm`` calls at controller set-up took 8-16 ms instead of 0.02 ms on a 2-core machine
+# (threads waking for 9 x 9 products), about 1 s per run; stress workers are processes, one per core.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 __version__ = "0.1.0"
 

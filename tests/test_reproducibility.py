@@ -98,3 +98,18 @@ def test_ballast_changes_the_heap_layout():
         for n in (0, 3000)
     }
     assert len(addresses) == 2, addresses
+
+
+def test_importing_the_package_defaults_blas_to_one_thread_and_keeps_a_users_choice():
+    """Before scipy loads (controller set-up was ~1 s of thread wake-ups per run on 2 cores without it)."""
+    code = (
+        "import os, sys\n"
+        "import surena_controllers.cp_mpc\n"
+        "assert 'scipy.linalg' in sys.modules\n"
+        "print(os.environ['OPENBLAS_NUM_THREADS'])"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    args = {"capture_output": True, "text": True, "check": True}
+    assert subprocess.run([sys.executable, "-c", code], env=env, **args).stdout.strip() == "1"
+    env["OPENBLAS_NUM_THREADS"] = "2"
+    assert subprocess.run([sys.executable, "-c", code], env=env, **args).stdout.strip() == "2"
