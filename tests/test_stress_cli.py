@@ -86,6 +86,16 @@ def test_dask_cluster_gives_the_serial_answer(tmp_path) -> None:
     ]
 
 
+def test_dask_without_scheduler_starts_a_local_cluster_with_the_serial_answer(tmp_path) -> None:
+    args = [*ROCK, "--angles", "45,200", "--tolerance", "40"]
+    serial = cli(*args, "--backend", "serial", "--out", str(tmp_path / "s"))
+    assert serial.returncode == 0, serial.stderr
+    dask = cli(*args, "--backend", "dask", "--workers", "2", "--out", str(tmp_path / "d"))
+    assert dask.returncode == 0, dask.stderr
+    assert "(dask, 2 workers)" in dask.stdout
+    assert (tmp_path / "d" / "stress.csv").read_text() == (tmp_path / "s" / "stress.csv").read_text()
+
+
 def test_sigkill_then_resume_loses_and_redoes_nothing(tmp_path) -> None:
     args = [*ROCK, "--angles", "0,90,225", "--tolerance", "20", "--backend", "serial"]
     reference = cli(*args, "--out", str(tmp_path / "ref"))
@@ -133,7 +143,7 @@ def test_sigkill_then_resume_loses_and_redoes_nothing(tmp_path) -> None:
         (["--angles", "north"], "--angles"),
         (["--resume", "--out", "/nonexistent/nowhere"], "--resume"),
         (["--controller", "no_such_controller"], "no_such_controller"),
-        (["--backend", "dask"], "--scheduler"),
+        (["--backend", "dask", "--workers", "0"], "--workers"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(extra, message, capsys) -> None:

@@ -2,7 +2,8 @@
 
 Per direction a bisection on the push magnitude (horizontal, at the CoM, ``--push-duration`` long, from 1 s
 into the run, judged by the run's own verdict over the 5 s after the push); directions run in parallel on a
-process pool (default: one process per core) or a Dask cluster (``--backend dask --scheduler ADDRESS``).
+process pool (default: one process per core) or a Dask cluster (``--backend dask``: a local cluster of
+``--workers`` processes, or the one at ``--scheduler ADDRESS``).
 Writes ``stress.csv``, ``stress.json``, ``stress.png`` and the journal ``journal.jsonl`` into ``--out``;
 ``--resume`` continues an interrupted sweep from its journal.
 """
@@ -83,7 +84,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--backend", choices=("serial", "process", "dask"), default="process", help="where runs execute"
     )
     p.add_argument(
-        "--scheduler", metavar="ADDRESS", default=None, help="Dask scheduler, e.g. tcp://10.0.0.5:8786"
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="Dask scheduler, e.g. tcp://10.0.0.5:8786 (default with --backend dask: a local cluster)",
     )
     p.add_argument(
         "--out", metavar="DIR", type=Path, default=None, help="output folder (default runs/stress-...)"

@@ -6,8 +6,9 @@ is decided by the sweep in this process, so the results do not depend on the bac
 - ``serial``: runs each call when it is submitted.
 - ``process``: :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start method (safe with
   MuJoCo / OpenGL state and on every OS); ``workers`` processes, default the machine's cores.
-- ``dask``: a :class:`dask.distributed.Client` on ``scheduler`` (``tcp://host:8786``), or a given client
-  (tests use a ``LocalCluster``). The workers need the package installed (same version).
+- ``dask``: a :class:`dask.distributed.Client` on ``scheduler`` (``tcp://host:8786``), a given client, or,
+  with neither, a ``LocalCluster`` of ``workers`` single-threaded worker processes started here and closed
+  with the backend. The workers need the package installed (same version).
 """
 
 from __future__ import annotations
@@ -103,23 +104,36 @@ class DaskBackend:
     """Runs calls on a Dask distributed cluster.
 
     Args:
-        scheduler: scheduler address (``tcp://host:8786``); ignored when ``client`` is given.
+        scheduler: scheduler address (``tcp://host:8786``); ignored when ``client`` is given. With neither,
+            a local cluster of ``workers`` processes (one thread each) is started and closed by :meth:`close`.
         client: an existing :class:`dask.distributed.Client` (not closed by :meth:`close`).
+        workers: processes of the local cluster (default: the machine's cores); unused otherwise.
 
     """
 
     name = "dask"
 
-    def __init__(self, scheduler: str | None = None, client: Any = None) -> None:
+    def __init__(self, scheduler: str | None = None, client: Any = None, workers: int | None = None) -> None:
         try:
             from dask import distributed
         except ImportError as exc:  # pragma: no cover - dask is a dependency
             raise SurenaError("--backend dask needs dask[distributed] installed") from exc
         self._distributed = distributed
         self._own_client = client is None
-        if client is None:
-            if not scheduler:
-                raise SurenaError("--backend dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+        self._cluster: Any = None
+        if client is None and not scheduler:
+            n = max(1, int(workers or os.cpu_count() or 1))
+            try:
+                self._cluster = distributed.LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+                )
+                client = distributed.Client(self._cluster)
+            except Exception as exc:
+                if self._cluster is not None:
+                    self._cluster.close()
+                raise SurenaError(f"--backend dask: cannot start a local cluster ({exc})") from exc
+            _LOG.info("dask backend: local cluster of %d worker processes", n)
+        elif client is None:
             try:
                 client = distributed.Client(scheduler, timeout=30)
             except OSError as exc:
@@ -139,9 +153,12 @@ class DaskBackend:
         return set(result.done), set(result.not_done)
 
     def close(self) -> None:
-        """Close the client if this backend opened it."""
+        """Close the client (and the local cluster) if this backend opened it."""
         if self._own_client:
             self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
 
 
 def make_backend(name: str, workers: int | None = None, scheduler: str | None = None) -> Backend:
@@ -156,5 +173,5 @@ def make_backend(name: str, workers: int | None = None, scheduler: str | None = 
     if name == "process":
         return ProcessBackend(workers)
     if name == "dask":
-        return DaskBackend(scheduler)
+        return DaskBackend(scheduler, workers=workers)
     raise SurenaError(f"--backend: unknown backend {name!r} (valid: {', '.join(BACKENDS)})")
