@@ -233,13 +233,14 @@ def render_video(
 
     """
     configure_headless_gl()
-    import imageio_ffmpeg
     import mediapy
     import mujoco
 
+    from surena_sim.media import configure_mediapy
+
     if len(qpos_frames) != len(overlays):
         raise ValueError(f"{len(qpos_frames)} frames but {len(overlays)} overlays")
-    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+    configure_mediapy(mediapy)
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
     data = mujoco.MjData(model)
