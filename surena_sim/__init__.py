@@ -1,8 +1,8 @@
 """surena-sim: push recovery of a SURENA III-like humanoid in MuJoCo, with hip and ankle strategies.
 
 Public API: :func:`run` (one scenario, returns a :class:`~surena_sim.runner.Result`) and
-:func:`load_scenario`. Heavy modules are imported on first use. Importing the package points mediapy at imageio-ffmpeg's ffmpeg
-binary (:mod:`surena_sim.media`), so reading and writing videos needs no system ffmpeg.
+:func:`load_scenario`. Heavy modules are imported on first use. Importing the package points mediapy at
+imageio-ffmpeg's ffmpeg binary (:mod:`surena_sim.media`): reading and writing videos needs no system ffmpeg.
 """
 
 from __future__ import annotations

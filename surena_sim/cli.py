@@ -1,4 +1,4 @@
-"""Command-line interface: ``surena-sim run | stress | list | bench | model``.
+"""Command-line interface: ``surena-sim run | view | stress | list | bench | model``.
 
 Each subcommand lives in its own module under ``surena_sim.commands`` with ``add_parser(subparsers)``,
 which registers its arguments and sets ``func`` (``args -> exit code``). Errors a user can cause are
@@ -14,7 +14,7 @@ import sys
 
 from surena_sim.errors import SurenaError
 
-SUBCOMMANDS = ("run", "stress", "list", "bench", "model")
+SUBCOMMANDS = ("run", "view", "stress", "list", "bench", "model")
 
 
 def build_parser() -> argparse.ArgumentParser:

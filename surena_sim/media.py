@@ -1,9 +1,10 @@
 """Point mediapy at the ffmpeg binary that ``imageio-ffmpeg`` ships, so no system ffmpeg is needed.
 
-mediapy looks for a program called ``ffmpeg`` on ``PATH`` when it reads or writes a video. ``import surena_sim``
-calls :func:`use_bundled_ffmpeg`: if mediapy is already imported it is configured at once, otherwise a one-shot
-import hook configures it right after its first import (importing mediapy eagerly would cost ~0.6 s of
-matplotlib). A path the user gave mediapy themselves (``mediapy.set_ffmpeg``) is left alone.
+mediapy looks for a program called ``ffmpeg`` on ``PATH`` when it reads or writes a video.
+``import surena_sim`` calls :func:`use_bundled_ffmpeg`: if mediapy is already imported it is configured at
+once, otherwise a one-shot import hook configures it right after its first import (importing mediapy
+eagerly would cost ~0.6 s of matplotlib). A path the user gave mediapy themselves
+(``mediapy.set_ffmpeg``) is left alone.
 """
 
 from __future__ import annotations

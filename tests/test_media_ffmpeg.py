@@ -1,4 +1,4 @@
-"""Videos read and write with no system ffmpeg: ``import surena_sim`` points mediapy at imageio-ffmpeg's binary."""
+"""Videos with no system ffmpeg: ``import surena_sim`` points mediapy at imageio-ffmpeg's binary."""
 
 import os
 import shutil
@@ -52,7 +52,8 @@ def test_reading_an_existing_video_needs_no_system_ffmpeg(tmp_path, existing_vid
 
 def test_without_surena_sim_mediapy_finds_no_ffmpeg(tmp_path, existing_video) -> None:
     # the control case: the PATH really has no ffmpeg, so the test above cannot pass by accident
-    out = _python(f"import mediapy\nmediapy.read_video({str(existing_video)!r})", _no_ffmpeg_env(tmp_path), tmp_path)
+    code = f"import mediapy\nmediapy.read_video({str(existing_video)!r})"
+    out = _python(code, _no_ffmpeg_env(tmp_path), tmp_path)
     assert out.returncode != 0 and "ffmpeg" in out.stderr
 
 

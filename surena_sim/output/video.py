@@ -111,7 +111,8 @@ def _add_connector(
     scene.ngeom += 1
 
 
-def _foot_geom_ids(model: Any, mujoco: Any) -> frozenset[int]:
+def foot_geom_ids(model: Any, mujoco: Any) -> frozenset[int]:
+    """Ids of the geoms of the bodies ``left_foot`` and ``right_foot`` (drawn faded over the markers)."""
     feet = set()
     for side in ("left", "right"):
         body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{side}_foot")
@@ -244,7 +245,7 @@ def render_video(
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
     data = mujoco.MjData(model)
-    faded_geoms = _foot_geom_ids(model, mujoco)
+    faded_geoms = foot_geom_ids(model, mujoco)
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.distance = camera_distance_m

@@ -5,7 +5,9 @@ measured state, then MuJoCo advances ``round(1 / (control_rate * timestep))`` ph
 held, the push applied at the whole-body CoM only inside its window. Honest physics: the feet touch the
 terrain only through MuJoCo contacts (no welds, equality constraints or helper forces); the only external
 force is the push; the controllers see sensed quantities only (``oracle=True`` fills
-``StateEstimate.push_force_true_in_world``, for an explicitly labelled oracle controller).
+``StateEstimate.push_force_true_in_world``, for an explicitly labelled oracle controller). The interactive
+viewer's mouse push is a push too: it sets ``external_wrench_in_world``, which acts in every physics step
+and is never shown to the controllers.
 
 Stepping uses ``mj_step1`` / ``mj_step2``: after ``mj_step1`` the kinematics of the current state are
 up to date (for the estimate and the whole-body layer), the torques are set, then ``mj_step2`` integrates.
@@ -146,6 +148,11 @@ class MujocoPlant:
         self._wrench = np.zeros(6)
         self._estimate: StateEstimate | None = None
         self.nominal_com_height_m = self.robot.com_height_m
+        self._external_applied = False
+        self.external_wrench_in_world: np.ndarray | None = None
+        """Extra wrench per body ``[force, torque]`` at each body's CoM, shape ``(nbody, 6)`` in [N], [N m]
+        (MuJoCo's ``xfrc_applied`` layout), added to the pushes in every physics step; ``None``: none. The
+        viewer's mouse perturbation; the controllers are not told (they estimate it like any push)."""
 
     # ------------------------------------------------------------------------------------------
     def _make_wbc(self, gains: WholeBodyGains | None) -> WholeBodyLayer:
@@ -284,24 +291,34 @@ class MujocoPlant:
         push_sum = np.zeros(3)
         failure = None
         pushed = False
-        if not pushes:
+        extra = self.external_wrench_in_world
+        if extra is None:
+            if self._external_applied:  # the external wrench was just removed: clear it everywhere
+                d.xfrc_applied[:] = 0.0
+                self._external_applied = False
             d.xfrc_applied[self._root] = 0.0
+        else:
+            self._external_applied = True
         for k in range(self.substeps):
             if k > 0:
                 mujoco.mj_step1(m, d)
+            if extra is not None:
+                d.xfrc_applied[:] = extra
             if pushes:
                 force = push_force_at(pushes, self._time + 0.5 * dt)
                 if force.any():
                     com = d.subtree_com[self._root]
-                    d.xfrc_applied[self._root, :3] = force
-                    d.xfrc_applied[self._root, 3:] = np.cross(com - d.xipos[self._root], force)
+                    if extra is None:
+                        d.xfrc_applied[self._root] = 0.0
+                    d.xfrc_applied[self._root, :3] += force
+                    d.xfrc_applied[self._root, 3:] += np.cross(com - d.xipos[self._root], force)
                     pushed = True
-                else:
+                elif extra is None:
                     d.xfrc_applied[self._root] = 0.0
                 push_sum += force
             mujoco.mj_step2(m, d)
             self._time += dt
-        if pushed:
+        if pushed and extra is None:
             d.xfrc_applied[self._root] = 0.0
         if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             failure = "NaN in the MuJoCo state"
