@@ -244,6 +244,45 @@ class PacedPlant:
         return sample
 
 
+class _TextWorker:
+    """Hands the status text to the viewer from its own thread.
+
+    ``set_texts`` waits for a rendered frame (a third of a second on software GL); the loop must not.
+    """
+
+    def __init__(self, handle: Any) -> None:
+        self._handle = handle
+        self._latest: Any = None
+        self._wake = threading.Condition()
+        self._stop = False
+        self._thread = threading.Thread(target=self._loop, name="surena-view-texts", daemon=True)
+        self._thread.start()
+
+    def post(self, texts: Any) -> None:
+        """Show ``texts`` as soon as the viewer takes them (older unshown texts are dropped)."""
+        with self._wake:
+            self._latest = texts
+            self._wake.notify()
+
+    def _loop(self) -> None:
+        while True:
+            with self._wake:
+                while self._latest is None and not self._stop:
+                    self._wake.wait()
+                if self._stop:
+                    return
+                texts, self._latest = self._latest, None
+            if self._handle.is_running():
+                self._handle.set_texts(texts)
+
+    def stop(self) -> None:
+        """End the thread (after the text it is handing over, if any)."""
+        with self._wake:
+            self._stop = True
+            self._wake.notify()
+        self._thread.join(timeout=2.0)
+
+
 class ViewerSession:
     """One interactive session: the scenario's plant and controller in MuJoCo's viewer.
 
@@ -379,7 +418,7 @@ class ViewerSession:
             overlay = getattr(self, "_overlay", None)
             if overlay is not None:
                 draw_overlay(scn, overlay)
-        handle.set_texts(self._texts())
+        self._text_worker.post(self._texts())
         handle.sync()
         self.frames_drawn += 1
 
@@ -455,14 +494,18 @@ class ViewerSession:
             model.geom_rgba[g, 3] = min(float(model.geom_rgba[g, 3]), FOOT_ALPHA)
         self._view_data = mujoco.MjData(model)
         self.plant.scene.reset_data(self._view_data)
+        on_key = self._keys.put  # the viewer's thread keeps only the queue, not the session
         if self._launch is not None:
-            handle = self._launch(model, self._view_data, self.on_key)
+            handle = self._launch(model, self._view_data, on_key)
         else:
             import mujoco.viewer
 
             handle = mujoco.viewer.launch_passive(
-                model, self._view_data, key_callback=self.on_key, show_left_ui=False, show_right_ui=False
+                model, self._view_data, key_callback=on_key, show_left_ui=False, show_right_ui=False
             )
+        # shadows and reflections cost several times the frame on software GL (visual only)
+        model.light_castshadow[:] = 0
+        model.mat_reflectance[:] = 0.0
         with handle.lock():
             cam = handle.cam
             cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
@@ -471,6 +514,7 @@ class ViewerSession:
             handle.opt.flags[mujoco.mjtVisFlag.mjVIS_PERTFORCE] = 1
         self.handle = handle
         self.perturb = handle.perturb
+        self._text_worker = _TextWorker(handle)
 
     def run(self) -> int:
         """Open the viewer and run until the duration ends or the window closes; returns the exit code.
@@ -551,6 +595,7 @@ class ViewerSession:
         """Close the viewer window (idempotent)."""
         handle, self.handle = self.handle, None
         if handle is not None:
+            self._text_worker.stop()
             handle.close()
 
 
