@@ -30,6 +30,7 @@ import os
 import queue
 import threading
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -91,7 +92,10 @@ def check_display() -> None:
         import glfw
     except Exception as exc:  # glfw is a dependency of mujoco; a broken install lands here
         raise SurenaError(f"view needs the glfw package ({type(exc).__name__}: {exc})") from exc
-    if not glfw.init():
+    with warnings.catch_warnings():  # glfw warns (GLFWError) before returning False: one line is enough
+        warnings.simplefilter("ignore")
+        opened = glfw.init()
+    if not opened:
         where = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
         raise SurenaError(
             f"view cannot open the display {where!r}; without one, `surena-sim run SCENARIO --video` "
@@ -584,10 +588,12 @@ class ViewerSession:
         verdict = "recovered" if s.get("recovered") else f"NOT recovered: {s.get('failure')}"
         rtf = s.get("real_time_factor")
         pushes = len(self.applied)
+        impulse = ", ".join(f"{x:.2f}" for x in s.get("push_impulse_Ns") or (0.0, 0.0, 0.0))
         print(
             f"{s.get('scenario')} / {s.get('controller')} in the viewer: {verdict} "
             f"({s.get('sim_time_s', 0.0):.2f} s simulated, {rtf or 0.0:.2f}x real time, "
-            f"{pushes} key push{'es' if pushes != 1 else ''}, {self.frames_drawn} frames)",
+            f"{pushes} key push{'es' if pushes != 1 else ''}, push impulse ({impulse}) N s, "
+            f"{self.frames_drawn} frames)",
             flush=True,
         )
 
@@ -597,6 +603,11 @@ class ViewerSession:
         if handle is not None:
             self._text_worker.stop()
             handle.close()
+            # the viewer's window thread must finish tearing the window down before the process exits
+            # (exiting under it crashes in glXSwapBuffers); launch_passive does not return the thread
+            for thread in threading.enumerate():
+                if thread is not threading.current_thread() and "_launch_internal" in thread.name:
+                    thread.join(timeout=10.0)
 
 
 def _start(push: Push) -> float:
