@@ -15,6 +15,7 @@ software GL).
 
 from __future__ import annotations
 
+import itertools
 import logging
 import os
 from collections.abc import Callable, Sequence
@@ -26,21 +27,40 @@ import numpy as np
 
 from surena_sim.errors import SurenaError
 from surena_sim.output.atomic import atomic_path
+from surena_sim.output.strip_chart import SidePanelRenderer, StripChart
 
 _LOG = logging.getLogger(__name__)
 
 MARKER_COLORS = {
-    "cp": (0.9, 0.1, 0.1, 1.0),
-    "cop": (0.1, 0.3, 0.95, 1.0),
-    "cmp": (0.1, 0.8, 0.2, 1.0),
+    "cp": (0.95, 0.1, 0.1, 1.0),
+    "cop": (0.1, 0.35, 1.0, 1.0),
+    "cmp": (0.1, 0.85, 0.2, 1.0),
     "com": (1.0, 1.0, 1.0, 1.0),
 }
 SUPPORT_COLOR = (1.0, 0.85, 0.0, 1.0)
-PUSH_COLOR = (0.9, 0.0, 0.9, 1.0)
-MARKER_RADIUS_M = 0.03
+PUSH_COLOR = (0.95, 0.0, 0.95, 1.0)
+MARKER_RADII_M = {"cop": 0.065, "cmp": 0.045, "cp": 0.027}
+"""Radii of the flat discs marking the CoP, CMP and CP, in [m]: stacked smallest on top, so coincident
+points read as a bull's-eye (blue, green, red) and each one shows when it moves off the others. At the
+video's default framing (3.6 m away, 480 px for ~3 m) the CoP disc is ~21 px wide, the CP disc ~9 px."""
+MARKER_THICKNESS_M = 0.002
+"""Half-height of each marker disc, in [m] (the discs are stacked this far apart above the support)."""
+COM_LINE_WIDTH_M = 0.006
+"""Radius of the white plumb line from the CoM down to its ground projection, in [m]."""
+SUPPORT_LINE_WIDTH_M = 0.009
+"""Radius of the support-polygon outline, in [m] (a point support is drawn as a ring of this width)."""
+POINT_SUPPORT_RING_M = 0.075
+"""Radius of the ring around a point support (the rock), in [m], so that it shows around the foot."""
+MARKER_RADIUS_M = MARKER_RADII_M["cop"]
+"""The largest marker radius, in [m] (kept for callers of the single-radius version)."""
 FOOT_ALPHA = 0.35
 """Opacity of the feet in the video, so that the CoP and CP markers under them show."""
 PUSH_ARROW_M_PER_N = 1.0 / 400.0
+"""Length of the push arrow per newton, in [m/N] (0.25 m for 100 N): the arrow scales with the force."""
+PUSH_ARROW_WIDTH_M = 0.025
+"""Radius of the push arrow's shaft, in [m]."""
+CHART_WIDTH_FRACTION = 0.375
+"""Share of the frame width given to the strip chart beside the robot (240 of 640 px)."""
 
 
 def configure_headless_gl() -> str:
@@ -131,28 +151,45 @@ def _fade_geoms(scene: Any, mujoco: Any, geom_ids: frozenset[int]) -> None:
             geom.rgba[3] = FOOT_ALPHA
 
 
+def _ring(
+    scene: Any, mujoco: Any, centre: np.ndarray, radius: float, width: float, rgba: Sequence[float]
+) -> None:
+    """Add a horizontal ring of capsules around ``centre`` (shape ``(3,)``) to the scene."""
+    angles = np.linspace(0.0, 2.0 * np.pi, 17)
+    points = centre + radius * np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
+    capsule = mujoco.mjtGeom.mjGEOM_CAPSULE
+    for a, b in itertools.pairwise(points):
+        _add_connector(scene, mujoco, capsule, width, a, b, rgba)
+
+
 def draw_overlay(scene: Any, overlay: FrameOverlay) -> None:
-    """Append the overlay geoms to an updated ``mjvScene`` (after ``update_scene``)."""
+    """Append the overlay geoms to an updated ``mjvScene`` (after ``update_scene``).
+
+    The support outline (yellow capsules; a ring around a point support), the CoP, CMP and CP as flat
+    discs of decreasing size stacked on the support (see :data:`MARKER_RADII_M`), a white plumb line from
+    the CoM down to the support height with a small disc at its foot, and the push arrow (magenta, its
+    length :data:`PUSH_ARROW_M_PER_N` per newton, its tip at the CoM) while a push acts.
+    """
     import mujoco
 
-    z = overlay.support_height_m + 0.006
-    sphere = mujoco.mjtGeom.mjGEOM_SPHERE
-    for key, point in (
-        ("com", overlay.com_in_world[:2]),
-        ("cop", overlay.cop_in_world),
-        ("cmp", overlay.cmp_in_world),
-        ("cp", overlay.cp_in_world),
-    ):
-        if np.all(np.isfinite(point)):
-            _add_geom(
-                scene, mujoco, sphere, (MARKER_RADIUS_M, 0, 0), (point[0], point[1], z), MARKER_COLORS[key]
-            )
-    verts = np.asarray(overlay.support_vertices_in_world, dtype=float)
+    h = float(overlay.support_height_m)
     capsule = mujoco.mjtGeom.mjGEOM_CAPSULE
-    zs = overlay.support_height_m + 0.003
+    cylinder = mujoco.mjtGeom.mjGEOM_CYLINDER
+    verts = np.asarray(overlay.support_vertices_in_world, dtype=float)
+    zs = h + 0.004
     if len(verts) == 1:
-        _add_geom(scene, mujoco, sphere, (0.01, 0, 0), (verts[0][0], verts[0][1], zs), SUPPORT_COLOR)
-    else:
+        _ring(
+            scene,
+            mujoco,
+            np.array([verts[0][0], verts[0][1], zs]),
+            POINT_SUPPORT_RING_M,
+            0.006,
+            SUPPORT_COLOR,
+        )
+        _add_geom(
+            scene, mujoco, mujoco.mjtGeom.mjGEOM_SPHERE, (0.012, 0, 0), (*verts[0][:2], zs), SUPPORT_COLOR
+        )
+    elif len(verts) >= 2:
         pairs = (
             [(verts[0], verts[1])]
             if len(verts) == 2
@@ -163,21 +200,39 @@ def draw_overlay(scene: Any, overlay: FrameOverlay) -> None:
                 scene,
                 mujoco,
                 capsule,
-                0.005,
+                SUPPORT_LINE_WIDTH_M,
                 np.array([a[0], a[1], zs]),
                 np.array([b[0], b[1], zs]),
                 SUPPORT_COLOR,
             )
+    for k, key in enumerate(("cop", "cmp", "cp")):
+        point = {"cop": overlay.cop_in_world, "cmp": overlay.cmp_in_world, "cp": overlay.cp_in_world}[key]
+        point = np.asarray(point, dtype=float)
+        if point.shape[0] >= 2 and np.all(np.isfinite(point[:2])):
+            z = h + 0.006 + 2.0 * MARKER_THICKNESS_M * (k + 0.5)
+            size = (MARKER_RADII_M[key], MARKER_THICKNESS_M, 0.0)
+            _add_geom(scene, mujoco, cylinder, size, (point[0], point[1], z), MARKER_COLORS[key])
+    com = np.asarray(overlay.com_in_world, dtype=float)
+    if np.all(np.isfinite(com)):
+        foot = np.array([com[0], com[1], h + 0.006])
+        _add_connector(scene, mujoco, capsule, COM_LINE_WIDTH_M, foot, com, MARKER_COLORS["com"])
+        _add_geom(
+            scene,
+            mujoco,
+            cylinder,
+            (0.016, 0.001, 0.0),
+            foot + np.array([0.0, 0.0, 0.014]),
+            MARKER_COLORS["com"],
+        )
     force = np.asarray(overlay.push_force_in_world, dtype=float)
     magnitude = float(np.linalg.norm(force))
-    if magnitude > 1e-6 and np.all(np.isfinite(overlay.com_in_world)):
-        length = max(0.25, magnitude * PUSH_ARROW_M_PER_N)
-        tip = np.asarray(overlay.com_in_world, dtype=float)
-        tail = tip - force / magnitude * length
-        _add_connector(scene, mujoco, mujoco.mjtGeom.mjGEOM_ARROW, 0.03, tail, tip, PUSH_COLOR)
+    if magnitude > 1e-6 and np.all(np.isfinite(com)):
+        length = magnitude * PUSH_ARROW_M_PER_N
+        tail = com - force / magnitude * length
+        _add_connector(scene, mujoco, mujoco.mjtGeom.mjGEOM_ARROW, PUSH_ARROW_WIDTH_M, tail, com, PUSH_COLOR)
 
 
-def _caption_drawer(width: int) -> Callable[[np.ndarray, str], np.ndarray]:
+def _caption_drawer(width: int) -> Callable[..., np.ndarray]:
     from PIL import Image, ImageDraw, ImageFont
 
     size = max(12, width // 40)
@@ -186,12 +241,12 @@ def _caption_drawer(width: int) -> Callable[[np.ndarray, str], np.ndarray]:
     except TypeError:  # Pillow < 10.1
         font = ImageFont.load_default()
 
-    def draw(frame: np.ndarray, text: str) -> np.ndarray:
+    def draw(frame: np.ndarray, text: str, box_width: int | None = None) -> np.ndarray:
         image = Image.fromarray(frame)
         pen = ImageDraw.Draw(image)
         lines = text.split("\n")
         box_h = (size + 4) * len(lines) + 6
-        pen.rectangle((0, 0, image.width, box_h), fill=(0, 0, 0))
+        pen.rectangle((0, 0, box_width or image.width, box_h), fill=(0, 0, 0))
         for k, line in enumerate(lines):
             pen.text((6, 3 + k * (size + 4)), line, fill=(255, 255, 255), font=font)
         return np.asarray(image)
@@ -211,7 +266,8 @@ def render_video(
     title: str = "",
     camera_distance_m: float = 3.6,
     camera_azimuth_deg: float = 150.0,
-    camera_elevation_deg: float = -12.0,
+    camera_elevation_deg: float = -20.0,
+    chart: StripChart | None = None,
 ) -> Path:
     """Render states to an MP4 file, written atomically.
 
@@ -228,6 +284,8 @@ def render_video(
         camera_azimuth_deg: its azimuth, in [deg] (180 looks along +x, i.e. from in front of a robot
             facing +x; 150 is from its front-left).
         camera_elevation_deg: its elevation, in [deg] (negative looks down).
+        chart: a strip chart drawn beside the robot (the right :data:`CHART_WIDTH_FRACTION` of the frame;
+            the robot's view keeps the full height, so its size in the frame is the same); ``None``: none.
 
     Returns:
         The path written.
@@ -245,6 +303,9 @@ def render_video(
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
     data = mujoco.MjData(model)
+    chart_w = round(width * CHART_WIDTH_FRACTION) if chart is not None else 0
+    view_w = width - chart_w
+    charts = SidePanelRenderer(chart, chart_w, height) if chart is not None else None
     faded_geoms = foot_geom_ids(model, mujoco)
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -256,7 +317,7 @@ def render_video(
     target = Path(path)
     lookat = None
     try:
-        renderer_cm = mujoco.Renderer(model, height=height, width=width)
+        renderer_cm = mujoco.Renderer(model, height=height, width=view_w)
     except Exception as exc:
         backend = os.environ.get("MUJOCO_GL", "(unset)")
         raise SurenaError(
@@ -281,14 +342,17 @@ def render_video(
                 _fade_geoms(scene, mujoco, faded_geoms)
                 draw_overlay(scene, overlay)
                 frame = renderer.render()
+                if charts is not None:
+                    frame = np.concatenate([frame, charts.render(overlay.time_s, overlay)], axis=1)
                 force = overlay.push_force_in_world
                 line2 = f"t = {overlay.time_s:6.3f} s"
                 if np.linalg.norm(force) > 1e-6:
                     line2 += f"   PUSH ({force[0]:.0f}, {force[1]:.0f}, {force[2]:.0f}) N"
                 if overlay.slow_motion > 1.0:
                     line2 += f"   slow motion x{overlay.slow_motion:g}"
-                line3 = "CP red  CoP blue  CMP green  CoM white  support yellow"
-                writer.add_image(caption(frame, f"{title}\n{line2}\n{line3}"))
+                if charts is None:
+                    line2 += "\nCP red  CoP blue  CMP green  CoM white  support yellow"
+                writer.add_image(caption(frame, f"{title}\n{line2}", view_w))
     return target
 
 
@@ -337,6 +401,9 @@ def render_run_video(
     title = (
         f"{scenario.name} | {summary.get('controller')} | {scenario.terrain.kind}, {scenario.stance.support}"
     )
+    chart = StripChart.from_run(
+        trace, recording.supports, recording.support_index, scenario.pushes, scenario.duration
+    )
     return render_video(
         path,
         model,
@@ -346,4 +413,5 @@ def render_run_video(
         height=scenario.video.height,
         fps=scenario.video.fps,
         title=title,
+        chart=chart,
     )
