@@ -189,15 +189,9 @@ class SidePanelRenderer:
         base = Image.new("RGB", (self.width, self.height), BACKGROUND)
         pen = ImageDraw.Draw(base)
         y1 = self._box[3]
-        pen.text(
-            (4, 3), f"along the push ({chart.direction_deg:.0f} deg)", fill=(230, 230, 230), font=self._font
-        )
-        pen.text(
-            (4, 3 + line_h),
-            f"from the support centre [m]; CoP, CMP {SMOOTH_S * 1000:.0f} ms means",
-            fill=AXIS,
-            font=self._font,
-        )
+        title = f"along the push ({chart.direction_deg:.0f} deg) [m]"
+        pen.text((4, 3), title, fill=(230, 230, 230), font=self._font)
+        pen.text((4, 3 + line_h), f"CoP, CMP: {SMOOTH_S * 1000:.0f} ms means", fill=AXIS, font=self._font)
         for value in (-self._half, 0.0, self._half):
             label = f"{value:+.2f}" if value else "0"
             pen.text((2, self._y(value) - size // 2), label, fill=AXIS, font=self._font)
