@@ -220,3 +220,50 @@ def test_a_mouse_pull_is_a_physical_push_the_controller_must_estimate() -> None:
     assert moved_pulled > moved_quiet + 0.002  # the pull moved the CoM to the left
     assert estimate_pulled > 10.0 > abs(estimate_quiet)  # and the controller's push estimate saw it
     assert not push_columns.any()  # the trace's push columns hold the scenario's pushes only (none)
+
+
+def test_keys_pause_reset_and_queue_pushes_on_the_simulation_thread() -> None:
+    from surena_sim import viewer
+    from surena_sim.scenario import load_scenario
+
+    session = viewer.ViewerSession(load_scenario("paper-rock"), duration_s=1.0)
+    for key in (viewer.KEY_SPACE, viewer.KEY_LEFT):
+        session.on_key(key)
+    assert not session.paused and not session.active_pushes(0.0)  # nothing happens until the loop looks
+    session.handle_keys(0.4)
+    assert session.paused
+    [push] = session.active_pushes(0.4)
+    assert push.start == 0.4 and push.force[1] > 0.0
+    assert session.active_pushes(0.46) == ()  # over after its 0.05 s
+    session.on_key(viewer.KEY_SPACE)
+    session.on_key(viewer.KEY_BACKSPACE)
+    session.handle_keys(0.5)
+    assert not session.paused and session.stop_requested == "reset"
+
+
+def test_the_loop_is_held_to_real_time() -> None:
+    from surena_sim.controller import BalanceCommand
+    from surena_sim.plants.mujoco import MujocoPlant
+    from surena_sim.runner import load_scenario, simulate
+    from surena_sim.viewer import PacedPlant, ViewerSession
+
+    sc = load_scenario("quiet-stance", ["duration=0.8"])
+
+    class Hold:  # a trivial controller: the posture plant ignores the command anyway
+        rate_hz = 100.0
+
+        def reset(self, estimate) -> None:
+            pass
+
+        def step(self, estimate) -> BalanceCommand:
+            return BalanceCommand(np.zeros(2), np.zeros(2), np.zeros(2))
+
+    plant = MujocoPlant(sc, mode="posture")  # no whole-body QP: far faster than real time unpaced
+    unpaced = simulate(sc, Hold(), plant).wall_time_s
+    if unpaced > 0.4:
+        pytest.skip(f"this machine needs {unpaced:.2f} s unpaced for 0.8 s: pacing cannot show")
+    session = ViewerSession(sc, duration_s=0.8)
+    session.perturb = mujoco.MjvPerturb()
+    paced = simulate(sc, Hold(), PacedPlant(plant, session))
+    assert paced.wall_time_s >= 0.8 - 0.01  # never ahead of the wall clock
+    assert len(paced.table) == 800
