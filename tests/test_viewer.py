@@ -242,28 +242,27 @@ def test_keys_pause_reset_and_queue_pushes_on_the_simulation_thread() -> None:
 
 
 def test_the_loop_is_held_to_real_time() -> None:
-    from surena_sim.controller import BalanceCommand
-    from surena_sim.plants.mujoco import MujocoPlant
+    from types import SimpleNamespace
+
+    from test_runner_fakes import FakeCpController, FakeLipmPlant
+
     from surena_sim.runner import load_scenario, simulate
     from surena_sim.viewer import PacedPlant, ViewerSession
 
     sc = load_scenario("quiet-stance", ["duration=0.8"])
 
-    class Hold:  # a trivial controller: the posture plant ignores the command anyway
-        rate_hz = 100.0
+    class FakeWithModel(FakeLipmPlant):  # what PacedPlant reads besides the plant interface
+        model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
+        external_wrench_in_world = None
 
-        def reset(self, estimate) -> None:
-            pass
+        @property
+        def data(self):
+            return SimpleNamespace(time=getattr(self, "t", 0.0))
 
-        def step(self, estimate) -> BalanceCommand:
-            return BalanceCommand(np.zeros(2), np.zeros(2), np.zeros(2))
-
-    plant = MujocoPlant(sc, mode="posture")  # no whole-body QP: far faster than real time unpaced
-    unpaced = simulate(sc, Hold(), plant).wall_time_s
-    if unpaced > 0.4:
-        pytest.skip(f"this machine needs {unpaced:.2f} s unpaced for 0.8 s: pacing cannot show")
+    unpaced = simulate(sc, FakeCpController(), FakeWithModel(sc)).wall_time_s
+    assert unpaced < 0.4  # a fake plant runs far faster than real time
     session = ViewerSession(sc, duration_s=0.8)
     session.perturb = mujoco.MjvPerturb()
-    paced = simulate(sc, Hold(), PacedPlant(plant, session))
-    assert paced.wall_time_s >= 0.8 - 0.01  # never ahead of the wall clock
+    paced = simulate(sc, FakeCpController(), PacedPlant(FakeWithModel(sc), session))
     assert len(paced.table) == 800
+    assert paced.wall_time_s >= 0.8 - 0.01  # never ahead of the wall clock
