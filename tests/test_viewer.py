@@ -142,6 +142,21 @@ def test_a_key_push_acts_on_the_robot_and_the_exit_code_follows_the_verdict(disp
     assert "NOT recovered: not judged" in out
 
 
+def test_enter_replays_the_scenario_push(display) -> None:
+    # paper-rock pushes (140, 100, 0) N for 0.05 s at 1 s; the session ends at 0.9 s, before that push:
+    # all the impulse measured comes from the replay
+    proc = _view("paper-rock", "--duration", "0.9", env=_env(DISPLAY=display))
+    _wait_for_frame(proc, display)
+    subprocess.run(
+        ["xdotool", "mousemove", "400", "300", "key", "Return"], env=_env(DISPLAY=display), check=True
+    )
+    out, err = proc.communicate(timeout=300)
+    assert "push Enter: scenario push: (140, 100, 0) N for 0.05 s" in out, out + err
+    impulse = [float(x) for x in out.split("push impulse (")[1].split(")")[0].split(", ")]
+    assert impulse == pytest.approx([7.0, 5.0, 0.0], abs=0.15)
+    assert proc.returncode == 1  # 0.9 s is not 5 s after the push: not judged
+
+
 # --- the viewer's pieces without a window ------------------------------------------------------------------
 
 
