@@ -1,7 +1,8 @@
 """surena-sim: push recovery of a SURENA III-like humanoid in MuJoCo, with hip and ankle strategies.
 
 Public API: :func:`run` (one scenario, returns a :class:`~surena_sim.runner.Result`) and
-:func:`load_scenario`. Heavy modules are imported on first use.
+:func:`load_scenario`. Heavy modules are imported on first use. Importing the package points mediapy at
+imageio-ffmpeg's ffmpeg binary (:mod:`surena_sim.media`): reading and writing videos needs no system ffmpeg.
 """
 
 from __future__ import annotations
@@ -14,6 +15,10 @@ from typing import Any
 # ``scipy.linalg.expm`` calls at controller set-up took 8-16 ms instead of 0.02 ms on a 2-core machine
 # (threads waking for 9 x 9 products), about 1 s per run; stress workers are processes, one per core.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from surena_sim.media import use_bundled_ffmpeg  # noqa: E402  (after the BLAS default)
+
+use_bundled_ffmpeg()
 
 __version__ = "0.1.0"
 
