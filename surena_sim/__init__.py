@@ -16,7 +16,7 @@ from typing import Any
 # (threads waking for 9 x 9 products), about 1 s per run; stress workers are processes, one per core.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from surena_sim.media import use_bundled_ffmpeg  # noqa: E402  (after the BLAS default)
+from surena_sim.media import use_bundled_ffmpeg
 
 use_bundled_ffmpeg()
 
