@@ -81,7 +81,7 @@ def test_without_the_hip_the_same_controller_fails(terrain, force):
     assert not r.recovered() and r.failure is not None and r.failure.startswith("fell")
 
 
-@pytest.mark.parametrize("angle", [0.0, 90.0])
+@pytest.mark.parametrize("angle", [0.0, 45.0, 90.0, 135.0])
 def test_point_contact_capacity_against_the_bound(angle):
     """Physics check and capacity goal: a push 2 % above the analytic bound is never recovered; 0.85 of it is
     (the bisected maximum is ~0.94 of the bound, see H2_FIGURES.md)."""
@@ -89,3 +89,21 @@ def test_point_contact_capacity_against_the_bound(angle):
     u = np.array([np.cos(np.radians(angle)), np.sin(np.radians(angle))])
     assert run("rock", 0.85 * bound * u).recovered()
     assert not run("rock", 1.02 * bound * u, duration=3.0).recovered()
+
+
+def test_a_diagonal_push_splits_the_disc_and_stays_inside_it():
+    """On a diagonal the angle limit is a disc: cp_mpc splits it between its axes and the lean stays in it.
+
+    With the box on the angle instead, the same controller (told box) plans 1.5 rad on each axis and the
+    plant, whose limit is the disc, reports the lean past it.
+    """
+    angle = 45.0
+    bound = capturability_bound(ROBOT, SUPPORTS["rock"], angle, 0.05)
+    assert bound.split_deg == pytest.approx(45.0, abs=1.0)  # Table I: equal inertias
+    u = np.array([np.cos(np.radians(angle)), np.sin(np.radians(angle))])
+    r = run("rock", 0.9 * bound.max_force_N * u)
+    assert r.recovered()
+    lean = np.hypot(r.flywheel_angle[:, 0], r.flywheel_angle[:, 1])
+    assert lean.max() <= ROBOT.flywheel.angle_rad[0] and lean.max() > 1.2  # the disc used, not left
+    boxed = run("rock", 0.9 * bound.max_force_N * u, {"angle_limit_shape": "box"}, duration=3.0)
+    assert not boxed.recovered() and "angle limit" in (boxed.failure or "")
