@@ -79,8 +79,6 @@ _LOG = logging.getLogger(__name__)
 
 AXES = ("x", "y")
 SLACK_REPORT_THRESHOLD = 1e-3
-SPLIT_DIRECTION_MIN_M = 0.002
-"""A disc-shaped flywheel limit is re-split once the CP must move farther than this, in [m]."""
 SPLIT_HOLD_ANGLE_RATIO = 0.2
 """The split is held while the upper-body tilt exceeds this fraction of its limit."""
 
@@ -493,27 +491,20 @@ class CpMpcController(BalanceController):
         return dict(diag)
 
     def _update_split(self, estimate: StateEstimate, force: np.ndarray, support: SupportPolygon) -> None:
-        """Re-split the disc-shaped limits for the push it estimates, or else for the CP error.
+        """Re-split the disc-shaped limits for the push it estimates, while one is sensed.
 
-        The split is the capturability bound's best one for a push along the estimated push (once its
-        horizontal magnitude exceeds ``push_resolve_threshold``) on the usable support; without a push, for a
-        push along the CP error (once it exceeds ``SPLIT_DIRECTION_MIN_M``: a CP left at an edge needs the
-        flywheel of that axis to come back); otherwise the last split is kept. The split is held while the
-        upper body is tilted by more than ``SPLIT_HOLD_ANGLE_RATIO`` of its limit: re-splitting a disc in the
-        middle of a recovery would shrink the budget of an axis already using it.
+        The split is the capturability bound's best one for a push along the estimated push on the usable
+        support, chosen while the push estimate's horizontal magnitude exceeds ``push_resolve_threshold`` and
+        the upper body is tilted by less than ``SPLIT_HOLD_ANGLE_RATIO`` of its limit; otherwise the last
+        split is held (through the recovery: a split that followed the CP error or a decaying estimate would
+        wander from axis to axis and take the budget from an axis already using it).
         """
+        direction = np.asarray(force, dtype=float)[:2]
+        if float(np.hypot(direction[0], direction[1])) <= self.params.push_resolve_threshold:
+            return
         tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
         if self.limits.angle_ratio(tilt) > SPLIT_HOLD_ANGLE_RATIO:
             return
-        direction = np.asarray(force, dtype=float)[:2]
-        if float(np.hypot(direction[0], direction[1])) <= self.params.push_resolve_threshold:
-            omega = self.robot.omega_radps
-            xi = (
-                np.asarray(estimate.com_in_world)[:2] + np.asarray(estimate.com_velocity_in_world)[:2] / omega
-            )
-            direction = xi - np.asarray(support.center_in_world)[:2]
-            if float(np.hypot(direction[0], direction[1])) <= SPLIT_DIRECTION_MIN_M:
-                return
         self._axis_torque, self._axis_angle = self._axis_limits(direction, support)
 
     def _shifted_knots(self, ax: _AxisSolver, dt: float) -> tuple[np.ndarray, np.ndarray]:
