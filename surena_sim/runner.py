@@ -135,6 +135,11 @@ class Recording:
         controller_steps: how many times the controller's ``step`` ran.
         frames: ``(row index, qpos)`` saved for the video.
         period_s: control period, in [s].
+        estimator: the plant's state estimator (``ground_truth`` when the estimate is the truth).
+        max_estimate_error: largest ``(CoM [m], CoM velocity [m/s], base tilt [rad])`` error of the
+            estimate against the simulator's truth over the run.
+        push_angular_impulse_about_com_Nms: time integral of the push's moment about the CoM, shape
+            ``(3,)`` in [N m s].
 
     """
 
@@ -152,6 +157,9 @@ class Recording:
     controller_steps: int = 0
     frames: list[tuple[int, np.ndarray]] = field(default_factory=list)
     period_s: float = 0.001
+    estimator: str = "ground_truth"
+    max_estimate_error: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    push_angular_impulse_about_com_Nms: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def frame_times_s(scenario: Scenario) -> np.ndarray:
@@ -229,14 +237,18 @@ def simulate(
 
     est = plant.reset()
     controller.reset(est)
-    supports: list[SupportPolygon] = [est.support]
-    last_support = est.support
-    com0 = np.array(est.com_in_world, dtype=float)
-    h_support0 = float(est.support.height_m)
+    # the trace and the verdict follow the simulator's truth (the estimate may differ from it)
+    obs0 = getattr(plant, "true_state", None) or est
+    supports: list[SupportPolygon] = [obs0.support]
+    last_support = obs0.support
+    com0 = np.array(obs0.com_in_world, dtype=float)
+    h_support0 = float(obs0.support.height_m)
     nominal_height = float(com0[2] - h_support0)
     fallen_z = h_support0 + FALLEN_COM_FRACTION * nominal_height
     low_z = h_support0 + verdict_mod.COM_HEIGHT_FRACTION * nominal_height
     rec = Recording(table, supports, support_index, com0, h_support0, period_s=period)
+    rec.estimator = str(getattr(plant, "estimator_name", "ground_truth"))
+    max_error = rec.max_estimate_error
 
     frame_rows: list[int] = []
     if frame_times is not None and len(frame_times):
@@ -255,7 +267,7 @@ def simulate(
     grace_s = 0.0 if stop_on_failure else FAILURE_GRACE_S
     first_failure_s: float | None = None
     command: BalanceCommand | None = None
-    centre_of, centre = est.support, est.support.center_in_world
+    centre_of, centre = obs0.support, obs0.support.center_in_world
     next_ctrl_tick_time = 0.0
     rows = 0
     wall0 = time.perf_counter()
@@ -284,22 +296,29 @@ def simulate(
                 rec.stopped_early = "plant error"
                 break
             est = sample.estimate
+            obs = est if sample.true_state is None else sample.true_state
+            if sample.estimate_error is not None:
+                for k, e in enumerate(sample.estimate_error):
+                    if not e <= max_error[k]:
+                        max_error[k] = e
+            if sample.push_moment_about_com_Nm is not None:
+                rec.push_angular_impulse_about_com_Nms += sample.push_moment_about_com_Nm * period
             row = table[i]
-            row[_T] = est.time_s
-            row[_COM] = est.com_in_world
-            row[_COMV] = est.com_velocity_in_world
-            row[_CP] = est.capture_point_in_world
-            row[_COP] = est.cop_in_world
-            row[_CMP] = est.cmp_in_world
+            row[_T] = obs.time_s
+            row[_COM] = obs.com_in_world
+            row[_COMV] = obs.com_velocity_in_world
+            row[_CP] = obs.capture_point_in_world
+            row[_COP] = obs.cop_in_world
+            row[_CMP] = obs.cmp_in_world
             row[_COP_CMD] = command.cop_ref_in_world
             row[_CMP_CMD] = command.cmp_ref_in_world
             row[_TAU_CMD] = command.flywheel_torque_ref
-            row[_TAU] = est.angular_momentum_rate_about_com_in_world[:2]
+            row[_TAU] = obs.angular_momentum_rate_about_com_in_world[:2]
             row[_PUSH] = sample.push_force_in_world
             row[_HIP] = sample.hip_pitch_rad
             row[_TILT] = sample.torso_tilt_rad
             row[_FLY] = sample.flywheel_angle_rad
-            row[_GRFZ] = est.ground_reaction_force_in_world[2]
+            row[_GRFZ] = obs.ground_reaction_force_in_world[2]
             row[_SLIP] = sample.stance_foot_slip_m
             row[_FTILT] = sample.stance_foot_tilt_rad
             row[_FALLBACK] = 1.0 if sample.wbc_fallback else 0.0
@@ -309,7 +328,7 @@ def simulate(
                 solve_us = command.diagnostics.get("solve_us") if command.diagnostics else None
                 if solve_us is not None:
                     row[_MPC_US] = solve_us
-            support = est.support
+            support = obs.support
             if support is not last_support:
                 if not _same_polygon(support, last_support):
                     supports.append(support)
@@ -532,6 +551,13 @@ def summarize(scenario: Scenario, controller_name: str, plant_name: str, rec: Re
         "checks": result.checks,
         "stopped_early": rec.stopped_early,
         "push_impulse_Ns": [float(x) for x in impulse],
+        "push_angular_impulse_about_com_Nms": [float(x) for x in rec.push_angular_impulse_about_com_Nms],
+        "estimator": rec.estimator,
+        "max_state_estimate_error": {
+            "com_m": float(rec.max_estimate_error[0]),
+            "com_velocity_mps": float(rec.max_estimate_error[1]),
+            "base_tilt_rad": float(rec.max_estimate_error[2]),
+        },
         "max_flywheel_torque_Nm": [_nanmax(np.abs(tab[:, _TAU.start + k])) for k in range(2)],
         "max_flywheel_torque_cmd_Nm": [_nanmax(np.abs(tab[:, _TAU_CMD.start + k])) for k in range(2)],
         "max_hip_pitch_rad": _nanmax(np.abs(tab[:, stance_cols])) if n else None,

@@ -13,6 +13,8 @@ A scenario file without ``name`` takes its file name.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 import re
 import tomllib
@@ -28,6 +30,8 @@ from surena_sim.errors import ScenarioError
 from surena_sim.paths import scenarios_dir
 
 TERRAINS = ("floor", "lumber", "rock")
+ESTIMATORS = ("kinematic_inertial", "ground_truth")
+PUSH_ROLES = ("com", "pelvis", "torso")
 SUPPORTS = ("both", "left", "right")
 PLANTS = ("mujoco", "lipm")
 
@@ -49,18 +53,23 @@ class StanceSpec:
 
 @dataclass(frozen=True)
 class Push:
-    """``[[push]]``: a rectangular push at the whole-body CoM, in the world frame.
+    """``[[push]]``: a rectangular push, its force in the world frame.
 
     Attributes:
         start: start time, in [s].
         duration: how long it acts, in [s] (> 0).
         force: force, shape ``(3,)`` in [N], world frame.
+        body: where it acts: ``"com"`` (the whole-body CoM, the paper's; default), a robot role
+            (``"pelvis"``, ``"torso"``) or a body name of the robot model.
+        point: point of application in that body's frame, shape ``(3,)`` in [m] (ignored for ``"com"``).
 
     """
 
     start: float
     duration: float
     force: tuple[float, float, float]
+    body: str = "com"
+    point: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def end(self) -> float:
@@ -71,6 +80,11 @@ class Push:
     def impulse_Ns(self) -> np.ndarray:
         """``force * duration``, shape ``(3,)`` in [N s]."""
         return np.asarray(self.force) * self.duration
+
+
+def active_pushes(pushes: tuple[Push, ...], time_s: float) -> tuple[Push, ...]:
+    """The pushes acting at ``time_s`` (half-open windows ``[start, end)``)."""
+    return tuple(p for p in pushes if p.start <= time_s < p.end)
 
 
 def push_force_at(pushes: tuple[Push, ...], time_s: float) -> np.ndarray:
@@ -100,7 +114,10 @@ class SimSpec:
         control_rate: rate of the control loop (state estimate, whole-body layer), in [Hz]; a multiple
             of the timestep's rate. The balance controller may run slower (its own ``rate_hz``).
         sensor_noise: standard deviation of additive noise on the ankle force/torque sensors, in [N] and
-            [N m] (0 disables it); drawn from the run's seed.
+            [N m] (0 disables it); drawn from the run's seed. An alias of ``[sensors] force_noise`` and
+            ``torque_noise``, used for each of them that ``[sensors]`` leaves at 0.
+        control_delay: time from a sensor sample to the torques computed from it taking effect, in [s];
+            a whole number of timesteps, shorter than the run (0: they act in the same timestep).
         allow_short: allow a run that ends less than ``MIN_TIME_AFTER_PUSH_S`` after its last push (for
             quick smoke tests). Such a run is never judged recovered: its summary says ``judged: false``.
 
@@ -111,6 +128,67 @@ class SimSpec:
     control_rate: float = 1000.0
     sensor_noise: float = 0.0
     allow_short: bool = False
+    control_delay: float = 0.0
+
+
+@dataclass(frozen=True)
+class EstimatorSpec:
+    """``[estimator]``: ``name`` one of ESTIMATORS.
+
+    ``kinematic_inertial`` (default) estimates the base from the pelvis IMU, the joint encoders and the
+    ankle force/torque sensors only; ``ground_truth`` reads the simulator's free joint (an oracle).
+    """
+
+    name: str = "kinematic_inertial"
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """``[sensors]``: sensor imperfections of the full-body plant (all 0 = ideal); noise is Gaussian, seeded.
+
+    Attributes:
+        gyro_noise: pelvis gyro noise, std per sample, in [rad/s].
+        gyro_bias: constant gyro bias on each axis, in [rad/s].
+        accel_noise: pelvis accelerometer noise, std per sample, in [m/s^2].
+        encoder_resolution: joint encoder resolution, in [rad per count] (0 = exact).
+        force_noise: ankle F/T force noise, std per sample, in [N] (0: ``sim.sensor_noise``).
+        torque_noise: ankle F/T torque noise, std per sample, in [N m] (0: ``sim.sensor_noise``).
+
+    """
+
+    gyro_noise: float = 0.0
+    gyro_bias: float = 0.0
+    accel_noise: float = 0.0
+    encoder_resolution: float = 0.0
+    force_noise: float = 0.0
+    torque_noise: float = 0.0
+
+
+@dataclass(frozen=True)
+class MismatchSpec:
+    """``[mismatch]``: what the controllers' and the whole-body layer's model get wrong.
+
+    The simulated robot is unchanged.
+
+    Attributes:
+        mass_scale: factor on every body's mass in the controllers' model (> 0).
+        inertia_scale: factor on every body's rotational inertia in the controllers' model (> 0).
+        com_offset: added to the trunk's (body ``torso``) CoM in the controllers' model, shape ``(3,)``
+            in [m], in the torso frame.
+        friction: the friction coefficient the controllers assume; ``None`` (default): the true
+            ``terrain.friction``.
+
+    """
+
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    friction: float | None = None
+
+    @property
+    def is_identity(self) -> bool:
+        """Whether the controllers' model is the simulated robot's."""
+        return self.mass_scale == 1.0 and self.inertia_scale == 1.0 and not any(self.com_offset)
 
 
 @dataclass(frozen=True)
@@ -140,7 +218,8 @@ class Scenario:
         name: scenario name (used for the default output folder).
         description: one line for humans.
         duration: simulated time, in [s].
-        terrain, stance, pushes, controller, sim, video: the sections above.
+        terrain, stance, pushes, controller, sim, video, estimator, sensors, mismatch: the sections
+            above.
         seed: seed of every random draw of the run.
         source: the file it was loaded from, if any.
 
@@ -157,6 +236,19 @@ class Scenario:
     video: VideoSpec = field(default_factory=VideoSpec)
     seed: int = 0
     source: Path | None = None
+    estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
+    sensors: SensorSpec = field(default_factory=SensorSpec)
+    mismatch: MismatchSpec = field(default_factory=MismatchSpec)
+
+    @property
+    def force_noise_N(self) -> float:
+        """Ankle F/T force noise, in [N]: ``[sensors] force_noise``, else its alias ``sim.sensor_noise``."""
+        return self.sensors.force_noise or self.sim.sensor_noise
+
+    @property
+    def torque_noise_Nm(self) -> float:
+        """Ankle F/T torque noise, in [N m]: ``[sensors] torque_noise``, else ``sim.sensor_noise``."""
+        return self.sensors.torque_noise or self.sim.sensor_noise
 
     def stance_sides(self) -> tuple[str, ...]:
         """Return the feet in contact: ``("left", "right")`` for ``both``, else the one named."""
@@ -284,12 +376,19 @@ _TOP_KEYS = (
     "controller",
     "sim",
     "video",
+    "estimator",
+    "sensors",
+    "mismatch",
 )
+_ESTIMATOR_KEYS = ("name",)
+_SENSOR_KEYS = ("gyro_noise", "gyro_bias", "accel_noise", "encoder_resolution", "force_noise", "torque_noise")
+_MISMATCH_KEYS = ("mass_scale", "inertia_scale", "com_offset", "friction")
 _TERRAIN_KEYS = ("kind", "friction")
 _STANCE_KEYS = ("support",)
-_PUSH_KEYS = ("start", "duration", "force")
+_PUSH_KEYS = ("start", "duration", "force", "body", "point")
+_PUSH_REQUIRED = ("start", "duration", "force")
 _CONTROLLER_KEYS = ("name", "params")
-_SIM_KEYS = ("plant", "timestep", "control_rate", "sensor_noise", "allow_short")
+_SIM_KEYS = ("plant", "timestep", "control_rate", "sensor_noise", "allow_short", "control_delay")
 _VIDEO_KEYS = ("width", "height", "fps", "slow_motion", "slow_window")
 _STANCES_BY_TERRAIN = {
     "floor": ("both", "left", "right"),
@@ -356,11 +455,20 @@ def scenario_from_dict(
     pushes = []
     for i, rp in enumerate(raw_pushes):
         key = f"push[{i}]"
-        p = chk.table(rp, key, _PUSH_KEYS, required=_PUSH_KEYS)
+        p = chk.table(rp, key, _PUSH_KEYS, required=_PUSH_REQUIRED)
+        body = chk.string(p.get("body", "com"), f"{key}.body")
+        if body not in PUSH_ROLES and body not in robot_body_names():
+            raise chk.fail(
+                f"{key}.body",
+                f"unknown body {_short_repr(body)} (valid: {', '.join(PUSH_ROLES)} or a body of the robot"
+                f" model: {_brief(', '.join(robot_body_names()), 60)})",
+            )
         push = Push(
             start=chk.number(p["start"], f"{key}.start", ge=0.0),
             duration=chk.number(p["duration"], f"{key}.duration", gt=0.0),
             force=chk.vector(p["force"], f"{key}.force", 3),  # type: ignore[arg-type]
+            body=body,
+            point=chk.vector(p.get("point", [0.0, 0.0, 0.0]), f"{key}.point", 3),  # type: ignore[arg-type]
         )
         pushes.append(push)
 
@@ -399,11 +507,42 @@ def scenario_from_dict(
         control_rate=control_rate,
         sensor_noise=chk.number(s.get("sensor_noise", SimSpec.sensor_noise), "sim.sensor_noise", ge=0.0),
         allow_short=chk.boolean(s.get("allow_short", SimSpec.allow_short), "sim.allow_short"),
+        control_delay=chk.number(s.get("control_delay", 0.0), "sim.control_delay", ge=0.0),
     )
     if duration < 1.0 / control_rate:
         raise chk.fail(
             "duration", f"must last at least one control period ({1.0 / control_rate:g} s), got {duration:g}"
         )
+    delay_steps = sim.control_delay / timestep
+    if abs(delay_steps - round(delay_steps)) > 1e-6 * max(1.0, delay_steps):
+        raise chk.fail(
+            "sim.control_delay",
+            f"must be a whole number of timesteps ({timestep:g} s), got {sim.control_delay:g}",
+            related=("sim.timestep",),
+        )
+    if sim.control_delay >= duration:
+        raise chk.fail(
+            "sim.control_delay",
+            f"must be shorter than the run ({duration:g} s), got {sim.control_delay:g}",
+            related=("duration",),
+        )
+
+    e = chk.table(top.get("estimator", {}), "estimator", _ESTIMATOR_KEYS)
+    estimator = EstimatorSpec(
+        name=chk.string(e.get("name", EstimatorSpec.name), "estimator.name", ESTIMATORS, "estimator")
+    )
+    se = chk.table(top.get("sensors", {}), "sensors", _SENSOR_KEYS)
+    sensors = SensorSpec(**{k: chk.number(se.get(k, 0.0), f"sensors.{k}", ge=0.0) for k in _SENSOR_KEYS})
+    mm = chk.table(top.get("mismatch", {}), "mismatch", _MISMATCH_KEYS)
+    mismatch_friction = mm.get("friction")
+    mismatch = MismatchSpec(
+        mass_scale=chk.number(mm.get("mass_scale", 1.0), "mismatch.mass_scale", gt=0.0, le=100.0),
+        inertia_scale=chk.number(mm.get("inertia_scale", 1.0), "mismatch.inertia_scale", gt=0.0, le=100.0),
+        com_offset=chk.vector(mm.get("com_offset", [0.0, 0.0, 0.0]), "mismatch.com_offset", 3),  # type: ignore[arg-type]
+        friction=None
+        if mismatch_friction is None
+        else chk.number(mismatch_friction, "mismatch.friction", gt=0.0, le=100.0),
+    )
 
     for i, push in enumerate(pushes):
         latest_end = duration - (0.0 if sim.allow_short else MIN_TIME_AFTER_PUSH_S)
@@ -438,7 +577,19 @@ def scenario_from_dict(
         video=video,
         seed=seed,
         source=source,
+        estimator=estimator,
+        sensors=sensors,
+        mismatch=mismatch,
     )
+
+
+@functools.lru_cache(maxsize=1)
+def robot_body_names() -> tuple[str, ...]:
+    """Body names of the robot model (valid ``push[].body`` values besides PUSH_ROLES)."""
+    from surena_sim import robot as rb
+
+    model = rb.load_mujoco_model()
+    return tuple(model.body(i).name for i in range(1, model.nbody))
 
 
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
@@ -450,7 +601,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "seed": scenario.seed,
         "terrain": {"kind": scenario.terrain.kind, "friction": scenario.terrain.friction},
         "stance": {"support": scenario.stance.support},
-        "push": [{"start": p.start, "duration": p.duration, "force": list(p.force)} for p in scenario.pushes],
+        "push": [_push_to_dict(p) for p in scenario.pushes],
         "controller": {"name": scenario.controller.name, "params": _plain(scenario.controller.params)},
         "sim": {
             "plant": scenario.sim.plant,
@@ -458,7 +609,11 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "control_rate": scenario.sim.control_rate,
             "sensor_noise": scenario.sim.sensor_noise,
             "allow_short": scenario.sim.allow_short,
+            "control_delay": scenario.sim.control_delay,
         },
+        "estimator": {"name": scenario.estimator.name},
+        "sensors": dataclasses.asdict(scenario.sensors),
+        "mismatch": _mismatch_to_dict(scenario.mismatch),
         "video": {
             "width": scenario.video.width,
             "height": scenario.video.height,
@@ -467,6 +622,25 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "slow_window": scenario.video.slow_window,
         },
     }
+
+
+def _push_to_dict(push: Push) -> dict[str, Any]:
+    out: dict[str, Any] = {"start": push.start, "duration": push.duration, "force": list(push.force)}
+    if push.body != "com" or any(push.point):
+        out["body"] = push.body
+        out["point"] = list(push.point)
+    return out
+
+
+def _mismatch_to_dict(mismatch: MismatchSpec) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "mass_scale": mismatch.mass_scale,
+        "inertia_scale": mismatch.inertia_scale,
+        "com_offset": list(mismatch.com_offset),
+    }
+    if mismatch.friction is not None:
+        out["friction"] = mismatch.friction
+    return out
 
 
 def _plain(value: Any) -> Any:

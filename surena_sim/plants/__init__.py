@@ -51,7 +51,9 @@ def robot_params_for(scenario: Scenario) -> RobotParams:
     """Reduced-model parameters of the robot a scenario runs.
 
     Measured from ``models/surena3.xml`` (``surena_sim.robot.robot_params``). Only the ``lipm`` plant may fall
-    back to the paper's Table I values when the model cannot be loaded; that is logged as a warning.
+    back to the paper's Table I values when the model cannot be loaded; that is logged as a warning. On the
+    ``mujoco`` plant these are what the controllers believe: ``[mismatch]`` applied (the lipm plant
+    simulates with them, so there the mismatch does not apply).
 
     Raises:
         ModelError: the model cannot be loaded and the plant is ``mujoco``.
@@ -59,7 +61,12 @@ def robot_params_for(scenario: Scenario) -> RobotParams:
     """
     try:
         robot = _import("surena_sim.robot", "the robot model")
-        return robot.robot_params()
+        params = robot.robot_params()
+        if scenario.sim.plant == "mujoco" and not scenario.mismatch.is_identity:
+            from surena_sim.estimation.mismatch import mismatched_robot_params
+
+            params = mismatched_robot_params(params, scenario.mismatch)
+        return params
     except (SurenaError, ValueError, OSError) as exc:
         if scenario.sim.plant != "lipm":
             raise ModelError(f"cannot load the robot model: {exc}") from exc

@@ -30,6 +30,14 @@ class PlantSample:
         wbc_solve_us: whole-body QP solve time of this period, in [us] (``None`` without one).
         wbc_fallback: whether the whole-body layer fell back to its last good torques this period.
         qpos: MuJoCo generalized positions for rendering, shape ``(nq,)`` (``None`` on the lipm plant).
+        true_state: the simulator's true state, for the trace and the verdict, when the estimate is not
+            the truth (an estimator from sensors, or a controllers' model with mismatch); ``None``: the
+            estimate is the truth.
+        estimate_error: ``(CoM [m], CoM velocity [m/s], base tilt [rad])`` errors of the estimate against
+            ``true_state`` (norms; the tilt is the angle between the estimated and true pelvis z axes),
+            or ``None``.
+        push_moment_about_com_Nm: moment of the push about the whole-body CoM (time average over the
+            period), shape ``(3,)`` in [N m]; zero for pushes at the CoM.
 
     """
 
@@ -45,6 +53,9 @@ class PlantSample:
     wbc_solve_us: float | None = None
     wbc_fallback: bool = False
     qpos: np.ndarray | None = field(default=None, repr=False)
+    true_state: StateEstimate | None = field(default=None, repr=False)
+    estimate_error: tuple[float, float, float] | None = None
+    push_moment_about_com_Nm: np.ndarray | None = None
 
 
 class Plant(Protocol):

@@ -15,12 +15,31 @@ the ProxQP solve), not the solve alone. The support polygon the controller sees 
 whole-body layer can put the CoP in (``support_from_geometry``); ankle-sensor noise follows
 ``sim.sensor_noise``, seeded by the scenario's seed.
 
+Sensing (``[estimator]``, ``[sensors]``): with ``kinematic_inertial`` (the default) the controller and the
+whole-body layer see the state estimated by
+:class:`~surena_sim.estimation.kinematic_inertial.KinematicInertialEstimator` from the sensor readings of
+:class:`~surena_sim.estimation.sensors.SensorModel` (IMU, encoders, ankle F/T, with noise); their kinematic
+quantities (contacts, sole and torso frames) come from the estimated configuration against the terrain map.
+``ground_truth`` (an oracle) reads the simulator's state, with F/T noise only. Either way the verdict is
+judged on the simulator's truth (``PlantSample.true_state``), and the estimate's error is reported.
+
+Latency (``sim.control_delay``): the torques computed from a sensor sample act that long later (a FIFO
+over physics steps; until the first computed torques arrive, the scene's initial static torques act).
+
+Model mismatch (``[mismatch]``): the estimator's and the whole-body layer's Pinocchio model has scaled
+masses / inertias and a trunk CoM offset, and the whole-body layer assumes ``mismatch.friction``.
+
+Pushes (``push[].body``, ``push[].point``): at the whole-body CoM (``"com"``, the paper's) or at a point of a
+body (``"pelvis"``, ``"torso"`` or a body name), applied through ``xfrc_applied`` as the force and its
+moment about that body's CoM; the sample reports the push's moment about the whole-body CoM.
+
 ``mode="posture"`` replaces the whole-body QP by a joint PD towards the initial posture plus the initial
 static torques (a placeholder that ignores the balance command); ``mode="wbc"`` (default) is the QP.
 """
 
 from __future__ import annotations
 
+import collections
 import logging
 import math
 
@@ -32,8 +51,11 @@ from surena_sim.contacts import small_convex_hull
 from surena_sim.controller import BalanceCommand
 from surena_sim.errors import ModelError
 from surena_sim.estimate import StateEstimator
+from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
+from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
+from surena_sim.estimation.sensors import SensorModel
 from surena_sim.plants.base import PlantSample
-from surena_sim.scenario import Push, Scenario, push_force_at
+from surena_sim.scenario import Push, Scenario, active_pushes
 from surena_sim.scene import Scene, build_scene
 from surena_sim.state import RobotParams, StateEstimate
 from surena_sim.support import SupportPolygon
@@ -74,8 +96,10 @@ class MujocoPlant:
         self._geom_support: SupportPolygon | None = None
         self._geom_key = np.empty(0)
         self._contacts: tuple[FootContact, ...] | None = None
-        self._noise_std = float(scenario.sim.sensor_noise)
+        self._force_noise = float(scenario.force_noise_N)
+        self._torque_noise = float(scenario.torque_noise_Nm)
         self._rng = np.random.default_rng(scenario.seed)
+        self.estimator_name = scenario.estimator.name
         if mode not in ("wbc", "posture"):
             raise ModelError(f"MujocoPlant mode must be 'wbc' or 'posture', got {mode!r}")
         self.scenario = scenario
@@ -87,7 +111,10 @@ class MujocoPlant:
         )
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
-        self.robot: RobotParams = rb.robot_params(self.scene)
+        self.true_robot: RobotParams = rb.robot_params(self.scene)
+        #: the reduced-model parameters the controllers believe (``[mismatch]`` applied)
+        self.robot: RobotParams = mismatched_robot_params(self.true_robot, scenario.mismatch)
+        self._pin_model = mismatched_pinocchio_model(scenario.mismatch)
         substeps = sim.timestep * sim.control_rate
         self.substeps = max(1, round(1.0 / substeps))
         if abs(self.substeps * substeps - 1.0) > 1e-6:
@@ -96,17 +123,34 @@ class MujocoPlant:
                 f"1 / timestep ({1.0 / sim.timestep} Hz)"
             )
         self.control_period_s = self.substeps * sim.timestep
-        self.estimator = StateEstimator(self.scene)
-        self._noise_idx = np.array(
-            [
-                adr + i
-                for side in rb.SIDES
-                for adr in (self.scene.ankle_force_adr[side], self.scene.ankle_torque_adr[side])
-                for i in range(3)
-            ],
-            dtype=int,
+        self.delay_steps = round(sim.control_delay / sim.timestep)
+        self.estimator = StateEstimator(self.scene, pin_model=self._pin_model)
+        self._kinematic = self.estimator_name == "kinematic_inertial"
+        #: the simulator's truth, for the verdict and the estimate's error (None: the estimate is the truth)
+        self.truth_estimator: StateEstimator | None = None
+        if self._kinematic or not scenario.mismatch.is_identity:
+            self.truth_estimator = StateEstimator(self.scene)
+        self.sensors = SensorModel(
+            self.scene,
+            gyro_noise=scenario.sensors.gyro_noise,
+            gyro_bias=scenario.sensors.gyro_bias,
+            accel_noise=scenario.sensors.accel_noise,
+            encoder_resolution=scenario.sensors.encoder_resolution,
+            force_noise=self._force_noise,
+            torque_noise=self._torque_noise,
+            seed=scenario.seed,
+        )
+        self.base_estimator: KinematicInertialEstimator | None = None
+        if self._kinematic:
+            self.base_estimator = KinematicInertialEstimator(self.scene, self.control_period_s)
+        self._force_idx = np.array(
+            [self.scene.ankle_force_adr[s] + i for s in rb.SIDES for i in range(3)], dtype=int
+        )
+        self._torque_idx = np.array(
+            [self.scene.ankle_torque_adr[s] + i for s in rb.SIDES for i in range(3)], dtype=int
         )
         self.tracker = self.estimator.support_tracker
+        self._sense_data = self.data  # the data the controllers' kinematics come from
         m = self.model
         self._root = self.scene.root_body_id
         self._torso = self.scene.torso_body_id
@@ -145,12 +189,26 @@ class MujocoPlant:
         self._push_sum = np.zeros(3)
         self._wrench = np.zeros(6)
         self._estimate: StateEstimate | None = None
-        self.nominal_com_height_m = self.robot.com_height_m
+        self._truth: StateEstimate | None = None
+        self._push_moment = np.zeros(3)
+        self._error: tuple[float, float, float] | None = None
+        self._ctrl_queue: collections.deque = collections.deque()
+        self._physics_step = 0
+        self._push_body = {}
+        for push in scenario.pushes:
+            if push.body == "com":
+                continue
+            name = {"pelvis": rb.ROOT_BODY, "torso": rb.TORSO_BODY}.get(push.body, push.body)
+            try:
+                self._push_body[push.body] = int(m.body(name).id)
+            except KeyError as exc:
+                raise ModelError(f"push body {push.body!r} is not a body of the robot model") from exc
+        self.nominal_com_height_m = self.true_robot.com_height_m
 
     # ------------------------------------------------------------------------------------------
     def _make_wbc(self, gains: WholeBodyGains | None) -> WholeBodyLayer:
         m = self.model
-        pin_model = rb.pinocchio_model()
+        pin_model = self._pin_model
         rb.check_joint_order(self.scene.robot_model, pin_model)
         na = m.nv - 6
         lower, upper = np.zeros(na), np.zeros(na)
@@ -171,7 +229,9 @@ class MujocoPlant:
             upper,
             legs,
             self.robot.mass_kg,
-            friction=self.scenario.terrain.friction,
+            friction=self.scenario.terrain.friction
+            if self.scenario.mismatch.friction is None
+            else self.scenario.mismatch.friction,
             joint_damping=m.dof_damping.copy(),
             gains=gains,
             joint_range=joint_range,
@@ -190,7 +250,12 @@ class MujocoPlant:
         self._sole_xy0 = {s: tuple(self._sole_pos0[s][:2].tolist()) for s in self._stance}
         self._sole_rot0_flat = {s: self._sole_rot0[s].ravel().tolist() for s in self._stance}
         self._time = 0.0
+        self._physics_step = 0
+        self._ctrl_queue.clear()
+        self.sensors.reset()
         mujoco.mj_step1(m, d)
+        if self.base_estimator is not None:
+            self._sense_data = self.base_estimator.reset(d.qpos, d.qvel)
         if self._wbc is not None:
             rb.mj_to_pin_q(d.qpos, self._q)
             rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
@@ -199,9 +264,13 @@ class MujocoPlant:
         return self._estimate
 
     # ------------------------------------------------------------------------------------------
-    def believed_contacts(self) -> tuple[FootContact, ...]:
-        """Return the stance contacts the whole-body layer assumes this tick (recomputed from geometry)."""
-        d = self.data
+    def believed_contacts(self, data: mujoco.MjData | None = None) -> tuple[FootContact, ...]:
+        """Return the stance contacts the whole-body layer assumes this tick (recomputed from geometry).
+
+        ``data``: the configuration to compute them at (default: the controllers' estimated state; the
+        terrain is the map, the feet where the estimate puts them).
+        """
+        d = self._sense_data if data is None else data
         out = []
         for s in self._stance:
             g = self._sole_geom[s]
@@ -264,8 +333,9 @@ class MujocoPlant:
                 (tau + dof_tau) / self._gear, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
             )
             return None, False
-        rb.mj_to_pin_q(d.qpos, self._q)
-        rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
+        sd = self._sense_data
+        rb.mj_to_pin_q(sd.qpos, self._q)
+        rb.mj_to_pin_v(sd.qpos, sd.qvel, self._v)
         est = self._estimate
         momentum = np.asarray(est.angular_momentum_about_com_in_world) if est is not None else np.zeros(3)
         contacts = self._contacts if self._contacts is not None else self.believed_contacts()
@@ -273,7 +343,10 @@ class MujocoPlant:
         ctrl = out.tau[self._act_index] / self._gear
         if not np.isfinite(ctrl).all():  # never send NaN to MuJoCo
             ctrl = np.zeros(m.nu)
-        d.ctrl[:] = ctrl
+        if self.delay_steps == 0:
+            d.ctrl[:] = ctrl
+        else:
+            self._ctrl_queue.append((self._physics_step + self.delay_steps, ctrl))
         return out.total_us, out.fallback
 
     def step(self, command: BalanceCommand, pushes: tuple[Push, ...]) -> PlantSample:
@@ -282,31 +355,51 @@ class MujocoPlant:
         solve_us, fallback = self._control(command)
         dt = m.opt.timestep
         push_sum = np.zeros(3)
+        moment_sum = np.zeros(3)
         failure = None
         pushed = False
         if not pushes:
             d.xfrc_applied[self._root] = 0.0
+        queue = self._ctrl_queue
         for k in range(self.substeps):
             if k > 0:
                 mujoco.mj_step1(m, d)
+            if self.delay_steps:
+                if not queue and self._physics_step < self.delay_steps:
+                    d.ctrl[:] = self._ctrl0
+                while queue and queue[0][0] <= self._physics_step:
+                    d.ctrl[:] = queue.popleft()[1]
             if pushes:
-                force = push_force_at(pushes, self._time + 0.5 * dt)
-                if force.any():
-                    com = d.subtree_com[self._root]
-                    d.xfrc_applied[self._root, :3] = force
-                    d.xfrc_applied[self._root, 3:] = np.cross(com - d.xipos[self._root], force)
+                acting = active_pushes(pushes, self._time + 0.5 * dt)
+                if pushed:
+                    d.xfrc_applied[:] = 0.0
+                    pushed = False
+                com = d.subtree_com[self._root]
+                for push in acting:
+                    force = np.asarray(push.force, dtype=float)
+                    if not force.any():
+                        continue
+                    if push.body == "com":
+                        d.xfrc_applied[self._root, :3] += force
+                        d.xfrc_applied[self._root, 3:] += np.cross(com - d.xipos[self._root], force)
+                    else:
+                        body = self._push_body[push.body]
+                        point = d.xpos[body] + d.xmat[body].reshape(3, 3) @ np.asarray(push.point)
+                        d.xfrc_applied[body, :3] += force
+                        d.xfrc_applied[body, 3:] += np.cross(point - d.xipos[body], force)
+                        moment_sum += np.cross(point - com, force)
+                    push_sum += force
                     pushed = True
-                else:
-                    d.xfrc_applied[self._root] = 0.0
-                push_sum += force
             mujoco.mj_step2(m, d)
             self._time += dt
+            self._physics_step += 1
         if pushed:
-            d.xfrc_applied[self._root] = 0.0
+            d.xfrc_applied[:] = 0.0
         if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             failure = "NaN in the MuJoCo state"
         mujoco.mj_step1(m, d)
         push_avg = push_sum / self.substeps
+        self._push_moment = moment_sum / self.substeps
         estimate = self._make_estimate(push_avg) if failure is None else self._estimate
         self._estimate = estimate
         return self._sample(estimate, push_avg, solve_us, fallback, failure)
@@ -321,27 +414,63 @@ class MujocoPlant:
         contact set, the estimator's default, collapses to a corner when a heel unloads by a fraction of a
         millimetre on the soft contacts, and a controller whose reference follows it is thrown off.
 
-        With ``sim.sensor_noise > 0`` Gaussian noise of that standard deviation (in [N] and [N m]) is added
-        to the ankle force/torque readings, drawn from the scenario's seed.
+        Ankle F/T noise (``[sensors] force_noise`` / ``torque_noise``, alias ``sim.sensor_noise``) is drawn
+        from the scenario's seed. With ``kinematic_inertial`` the estimate comes from the sensor readings
+        (:class:`SensorModel`) through the base estimator; the simulator's truth is estimated alongside
+        (noise-free, the true model) for the verdict and the estimate's error.
         """
-        if self._noise_std > 0.0:
-            sensordata = self.data.sensordata
-            sensordata[self._noise_idx] += self._rng.normal(0.0, self._noise_std, len(self._noise_idx))
+        if self._kinematic:
+            readings = self.sensors.read(self.data)
+            sense = self.base_estimator.update(readings)  # type: ignore[union-attr]
+        else:
+            sense = self.data
+            sensordata = sense.sensordata
+            if self._force_noise > 0.0 or self._torque_noise > 0.0:
+                # the historical stream of the ``sim.sensor_noise`` alias: one draw per F/T entry
+                noise = self._rng.normal(0.0, 1.0, 12)
+                noise = noise.reshape(2, 2, 3)
+                noise[:, 0] *= self._force_noise
+                noise[:, 1] *= self._torque_noise
+                for i, side in enumerate(rb.SIDES):
+                    fa, ta = self.scene.ankle_force_adr[side], self.scene.ankle_torque_adr[side]
+                    sensordata[fa : fa + 3] += noise[i, 0]
+                    sensordata[ta : ta + 3] += noise[i, 1]
+        self._sense_data = sense
         # the contacts of this state, for the estimate's support and the next control tick's QP
-        self._contacts = contacts = self.believed_contacts()
-        support = None
+        self._contacts = contacts = self.believed_contacts(sense)
+        support = self._support_of(contacts) if self.support_from_geometry else None
+        estimate = self.estimator.estimate(sense, push if self.oracle else None, support)
+        if self.truth_estimator is None:
+            self._truth, self._error = None, None
+            return estimate
+        truth_support = None
         if self.support_from_geometry:
-            if len(contacts) == 1:
-                points = contacts[0].points_in_world[:, :2]
-            else:
-                points = np.concatenate([c.points_in_world for c in contacts], axis=0)[:, :2]
-            key = points.round(4)
-            changed = key.shape != self._geom_key.shape or not (key == self._geom_key).all()
-            if self._geom_support is None or changed:
-                self._geom_key = key
-                self._geom_support = SupportPolygon(small_convex_hull(points), self.scene.support_height_m)
-            support = self._geom_support
-        return self.estimator.estimate(self.data, push if self.oracle else None, support)
+            truth_support = self._support_of(self.believed_contacts(self.data), cache=False)
+        truth = self.truth_estimator.estimate(self.data, None, truth_support)
+        z_est = sense.xmat[self._root].reshape(3, 3)[:, 2]
+        z_true = self.data.xmat[self._root].reshape(3, 3)[:, 2]
+        self._truth = truth
+        self._error = (
+            float(np.linalg.norm(estimate.com_in_world - truth.com_in_world)),
+            float(np.linalg.norm(estimate.com_velocity_in_world - truth.com_velocity_in_world)),
+            float(math.acos(max(-1.0, min(1.0, float(z_est @ z_true))))),
+        )
+        return estimate
+
+    def _support_of(self, contacts: tuple[FootContact, ...], cache: bool = True) -> SupportPolygon:
+        """Convex hull of the believed contact points (reused while they do not move, with ``cache``)."""
+        if len(contacts) == 1:
+            points = contacts[0].points_in_world[:, :2]
+        else:
+            points = np.concatenate([c.points_in_world for c in contacts], axis=0)[:, :2]
+        key = points.round(4)
+        if not cache:
+            return SupportPolygon(small_convex_hull(points), self.scene.support_height_m)
+        changed = key.shape != self._geom_key.shape or not (key == self._geom_key).all()
+        if self._geom_support is None or changed:
+            self._geom_key = key
+            self._geom_support = SupportPolygon(small_convex_hull(points), self.scene.support_height_m)
+        return self._geom_support
 
     def _illegal_contact(self) -> str | None:
         d = self.data
@@ -388,7 +517,15 @@ class MujocoPlant:
             wbc_solve_us=solve_us,
             wbc_fallback=fallback,
             qpos=d.qpos.copy(),
+            true_state=self._truth,
+            estimate_error=self._error,
+            push_moment_about_com_Nm=self._push_moment.copy(),
         )
+
+    @property
+    def true_state(self) -> StateEstimate | None:
+        """The simulator's truth at the last estimate (``None`` when the estimate is the truth)."""
+        return self._truth
 
     @property
     def wbc(self) -> WholeBodyLayer | None:

@@ -1,0 +1,323 @@
+"""The kinematic-inertial base estimator: IMU attitude filter + stance-foot kinematics fused with the IMU.
+
+It reads only :class:`~surena_sim.estimation.sensors.SensorReadings` (pelvis gyro and accelerometer, joint
+encoders, ankle force/torque), never the free joint's ``qpos`` / ``qvel``. Per control tick:
+
+1. **Joints**: encoder positions as read; velocities from the encoders, or, when they are quantised, by
+   differentiating the positions through a first-order low-pass (``joint_velocity_cutoff_hz``).
+2. **Translation prediction**: the base (pelvis) acceleration in the world is ``R_imu a_imu + g`` (the
+   accelerometer reads the specific force); position and velocity are integrated as MuJoCo's
+   semi-implicit integrator does (``v += a dt``, ``p += v dt``).
+3. **Attitude** (a Mahony complementary filter): the base orientation integrates the gyro minus the
+   estimated bias, corrected towards the accelerometer's gravity direction with gain ``attitude_kp``
+   [rad/s] (the bias by ``attitude_ki`` [rad/s^2]); the correction fades out when the specific force's
+   magnitude is more than 2 m/s^2 away from g (the robot accelerating). Yaw is the integrated gyro.
+4. **Leg kinematics** (a Kalman filter, per axis ``[p, v]``, one covariance shared by the three axes):
+   each stance foot that carries load (the ankle F/T sensor's ground normal force above
+   ``contact_force_threshold_N``) gives a position and a velocity measurement of the base: its contact
+   point does not move. On the floor and the beam the contact point is the sole centre, fixed at where it
+   was when the foot last came under load (the start, a calibrated initial pose); the measurement is
+   trusted less as the sole tilts away from level (a foot rolling onto an edge), by the factor
+   ``1 + (tilt / 0.02 rad)^2`` on its variances. On the rock the foot rolls: the fixed point is the
+   sphere's centre ``c`` (the terrain map: its centre and radius ``r``); the contact point on the sole is
+   ``c + r z_sole``, and the material point of the sole touching it moves over the sole by
+   ``r (omega_foot x z_sole) dt`` per tick (rolling without slipping), while that material point's velocity
+   is zero.
+5. The estimated ``qpos`` / ``qvel`` (MuJoCo convention) go into :attr:`data` (kinematics computed), whose
+   ``sensordata`` is the tick's readings: :class:`surena_sim.estimate.StateEstimator` turns it into the
+   controller's :class:`~surena_sim.state.StateEstimate` as it does the simulator's data in the
+   ``ground_truth`` oracle.
+
+A slipping stance foot breaks the "contact point fixed" assumption: the base estimate drifts by the
+slip (the summary's ``max_state_estimate_error`` shows it). The initial pose and velocity are the
+simulator's at reset (the robot starts calibrated, as a real one after an initialisation routine).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from surena_sim import robot as rb
+from surena_sim.estimation.sensors import SensorReadings
+from surena_sim.scene import Scene
+
+TILT_TRUST_RAD = 0.02  # a sole tilted this far from level has its kinematic measurement variance doubled
+
+
+class KinematicInertialEstimator:
+    """Estimates the floating base from the robot's sensors (see the module docstring).
+
+    Args:
+        scene: the scene (model, stance, terrain map: the rock's centre and radius).
+        period_s: time between two :meth:`update` calls, in [s].
+        attitude_kp: accelerometer correction gain of the attitude filter, in [rad/s].
+        attitude_ki: gyro bias gain, in [rad/s^2].
+        accel_process_std: acceleration process noise of the Kalman filter, in [m/s^2].
+        position_std: leg-kinematics position measurement noise, in [m].
+        velocity_std: leg-kinematics velocity measurement noise, in [m/s].
+        joint_velocity_cutoff_hz: low-pass cutoff of the differentiated quantised encoders, in [Hz].
+        contact_force_threshold_N: ground normal force above which a foot counts as loaded, in [N].
+
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        period_s: float,
+        *,
+        attitude_kp: float = 1.0,
+        attitude_ki: float = 0.05,
+        accel_process_std: float = 0.5,
+        position_std: float = 0.002,
+        velocity_std: float = 0.01,
+        joint_velocity_cutoff_hz: float = 50.0,
+        contact_force_threshold_N: float = 20.0,
+        aiding_time_constant_s: float = 0.02,
+    ) -> None:
+        model = scene.model
+        self.model = model
+        self.scene = scene
+        self.dt = float(period_s)
+        self.kp = float(attitude_kp)
+        self.ki = float(attitude_ki)
+        self.q_accel = float(accel_process_std) ** 2
+        self.r_pos = float(position_std) ** 2
+        self.r_vel = float(velocity_std) ** 2
+        tau = 1.0 / (2.0 * math.pi * float(joint_velocity_cutoff_hz))
+        self._alpha = self.dt / (tau + self.dt)
+        self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
+        self._accel_error = np.zeros(3)
+        self._aided = False
+        self.threshold_N = float(contact_force_threshold_N)
+        #: the estimated state: ``qpos`` / ``qvel`` estimated, kinematics computed, ``sensordata`` as read
+        self.data = mujoco.MjData(model)
+        self._gravity = model.opt.gravity.copy()
+        self._g = float(np.linalg.norm(self._gravity))
+        imu = model.site(rb.IMU_SITE)
+        self._imu_body = int(imu.bodyid[0])
+        if self._imu_body != scene.root_body_id:
+            raise ValueError("the IMU site must be on the root (pelvis) body")
+        self._R_site_in_body = np.zeros(9)
+        mujoco.mju_quat2Mat(self._R_site_in_body, model.site_quat[imu.id])
+        self._R_site_in_body = self._R_site_in_body.reshape(3, 3)
+        self._imu_offset = model.site_pos[imu.id].copy()
+        if np.linalg.norm(self._imu_offset) > 1e-9:
+            raise ValueError("the IMU site must be at the root body's origin")
+        self._stance = tuple(scene.stance_sides)
+        self._foot_body = {s: int(scene.foot_body_ids[s]) for s in self._stance}
+        self._foot_mass = {s: float(model.body_mass[scene.foot_body_ids[s]]) for s in self._stance}
+        self._sole_site = {s: int(scene.sole_site_ids[s]) for s in self._stance}
+        self._ankle_site = {s: int(scene.ankle_site_ids[s]) for s in self._stance}
+        self._force_adr = {s: int(scene.ankle_force_adr[s]) for s in self._stance}
+        self._torque_adr = {s: int(scene.ankle_torque_adr[s]) for s in self._stance}
+        # the ankle sensor site in its foot body, and the sole plane's height in the sensor frame
+        self._ankle_in_foot = {}
+        for s in self._stance:
+            site = self._ankle_site[s]
+            if int(model.site_bodyid[site]) != self._foot_body[s]:
+                raise ValueError(f"the {s} ankle F/T site must be on the foot body")
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, model.site_quat[site])
+            R = R.reshape(3, 3)
+            sole_in_site = R.T @ (model.site_pos[self._sole_site[s]] - model.site_pos[site])
+            self._ankle_in_foot[s] = (model.site_pos[site].copy(), R, float(sole_in_site[2]))
+        self._rock = scene.terrain == "rock"
+        support = scene.support_geom_id
+        self._rock_centre = model.geom_pos[support].copy()
+        self._rock_radius = float(model.geom_size[support][0]) if self._rock else 0.0
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+        self._quat = np.array([1.0, 0.0, 0.0, 0.0])
+        self._p = np.zeros(3)
+        self._v = np.zeros(3)
+        self._bias = np.zeros(3)
+        self._P = np.eye(2) * 1e-8
+        self._q_prev = np.zeros(model.nq - 7)
+        self._qd = np.zeros(model.nv - 6)
+        self._point_in_foot: dict[str, np.ndarray] = {}
+        self._anchor_in_world: dict[str, np.ndarray] = {}
+        self._loaded: dict[str, bool] = {}
+        #: per stance side, whether it gave a kinematic measurement at the last update
+        self.measured: dict[str, bool] = {s: False for s in self._stance}
+
+    # ----------------------------------------------------------------------------------------------
+    def reset(self, qpos0: np.ndarray, qvel0: np.ndarray) -> mujoco.MjData:
+        """Start from the calibrated initial state ``qpos0`` / ``qvel0`` (shapes ``(nq,)``, ``(nv,)``)."""
+        self._p = np.array(qpos0[0:3], dtype=float)
+        self._quat = np.array(qpos0[3:7], dtype=float)
+        self._v = np.array(qvel0[0:3], dtype=float)
+        self._bias = np.zeros(3)
+        self._P = np.eye(2) * 1e-8
+        self._accel_error = np.zeros(3)
+        self._aided = False
+        self._q_prev = np.array(qpos0[7:], dtype=float)
+        self._qd = np.array(qvel0[6:], dtype=float)
+        d = self.data
+        d.qpos[:] = qpos0
+        d.qvel[:] = qvel0
+        d.time = 0.0
+        self._kinematics()
+        for s in self._stance:
+            self._anchor(s)
+            self._loaded[s] = True
+        return d
+
+    def _kinematics(self) -> None:
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+
+    def _anchor(self, side: str) -> None:
+        """Fix the contact point of a foot that (re)gains load at the current estimate."""
+        d = self.data
+        body = self._foot_body[side]
+        R_foot = d.xmat[body].reshape(3, 3)
+        site = self._sole_site[side]
+        sole = d.site_xpos[site]
+        if self._rock:
+            n = d.site_xmat[site].reshape(3, 3)[:, 2]
+            c = self._rock_centre
+            contact = c + float((sole - c) @ n) * n  # the sphere centre projected on the sole plane
+            self._anchor_in_world[side] = c.copy()
+        else:
+            contact = sole.copy()
+            self._anchor_in_world[side] = sole.copy()
+        self._point_in_foot[side] = R_foot.T @ (contact - d.xpos[body])
+
+    def _cop_in_foot(self, side: str, sensordata: np.ndarray) -> tuple[np.ndarray, float]:
+        """The foot's CoP on its sole plane from the ankle F/T sensor, in the foot body frame [m], and the
+        normal force [N] (the foot's weight compensated with the estimated orientation)."""
+        d = self.data
+        site = self._ankle_site[side]
+        R_site = d.site_xmat[site].reshape(3, 3)
+        pos, R_in_foot, h = self._ankle_in_foot[side]
+        fa, ta = self._force_adr[side], self._torque_adr[side]
+        weight = self._foot_mass[side] * (R_site.T @ self._gravity)  # in the site frame
+        body = self._foot_body[side]
+        lever = R_site.T @ (d.xipos[body] - d.site_xpos[site])
+        f = -sensordata[fa : fa + 3] - weight
+        tau = -sensordata[ta : ta + 3] - np.cross(lever, weight)
+        fz = float(f[2])
+        if fz <= 1e-6:
+            return np.full(3, np.nan), fz
+        x = (h * f[0] - tau[1]) / fz
+        y = (tau[0] + h * f[1]) / fz
+        return pos + R_in_foot @ np.array([x, y, h]), fz
+
+    def _ground_normal_force(self, side: str, sensordata: np.ndarray) -> float:
+        d = self.data
+        R = d.site_xmat[self._ankle_site[side]].reshape(3, 3)
+        adr = self._force_adr[side]
+        f_parent = R @ sensordata[adr : adr + 3]
+        return float(-f_parent[2] - self._foot_mass[side] * self._gravity[2])
+
+    # ----------------------------------------------------------------------------------------------
+    def update(self, readings: SensorReadings) -> mujoco.MjData:
+        """Advance the estimate by one period with ``readings``; returns :attr:`data` (estimated state)."""
+        dt = self.dt
+        d = self.data
+        # 1. joints
+        q = readings.joint_position_rad
+        if readings.joint_velocity_radps is not None:
+            self._qd = np.array(readings.joint_velocity_radps, dtype=float)
+        else:
+            self._qd += self._alpha * ((q - self._q_prev) / dt - self._qd)
+        self._q_prev = np.array(q, dtype=float)
+        # 2. translation prediction with the previous attitude
+        R_body = np.zeros(9)
+        mujoco.mju_quat2Mat(R_body, self._quat)
+        R_site = R_body.reshape(3, 3) @ self._R_site_in_body
+        accel = readings.accel_in_imu
+        norm_a = float(np.linalg.norm(accel))
+        a_world = R_site @ accel + self._gravity if norm_a > 1e-6 else np.zeros(3)
+        self._v = self._v + dt * a_world
+        self._p = self._p + dt * self._v
+        b = np.array([dt * dt, dt])
+        self._P = np.array([[1.0, dt], [0.0, 1.0]]) @ self._P @ np.array([[1.0, 0.0], [dt, 1.0]])
+        self._P += self.q_accel * np.outer(b, b)
+        # 3. attitude
+        omega_site = readings.gyro_in_imu - self._bias
+        if self._aided:
+            # velocity-aided: a roll / pitch error shows as an acceleration error of the prediction that the
+            # leg kinematics correct: dv/dt = -g (dtheta x e_z), so e_z x dv/dt / g = -dtheta (horizontal)
+            error = R_site.T @ (np.cross(np.array([0.0, 0.0, 1.0]), self._accel_error) / self._g)
+        elif norm_a > 1e-6:
+            up_measured = accel / norm_a
+            up_predicted = R_site.T @ np.array([0.0, 0.0, 1.0])
+            trust = min(1.0, max(0.0, 1.0 - abs(norm_a - self._g) / 2.0))
+            error = np.cross(up_measured, up_predicted) * trust
+        else:
+            error = np.zeros(3)
+        correction = self.kp * error
+        self._bias -= self.ki * error * dt
+        omega_body = self._R_site_in_body @ omega_site
+        mujoco.mju_quatIntegrate(self._quat, self._R_site_in_body @ (omega_site + correction), dt)
+        mujoco.mju_normalize4(self._quat)
+        # 4. leg kinematics at the predicted state
+        d.qpos[0:3] = self._p
+        d.qpos[3:7] = self._quat
+        d.qpos[7:] = q
+        d.qvel[0:3] = self._v
+        d.qvel[3:6] = omega_body
+        d.qvel[6:] = self._qd
+        d.sensordata[:] = readings.sensordata
+        d.time = readings.time_s
+        self._kinematics()
+        X = np.vstack([self._p, self._v])  # (2, 3): per axis [p, v]
+        P = self._P
+        any_measured = False
+        for s in self._stance:
+            loaded = self._ground_normal_force(s, readings.sensordata) > self.threshold_N
+            if loaded and not self._loaded[s]:
+                self._anchor(s)
+            self._loaded[s] = loaded
+            self.measured[s] = loaded
+            if not loaded:
+                continue
+            body = self._foot_body[s]
+            R_foot = d.xmat[body].reshape(3, 3)
+            if self._rock:
+                # the sole point touching the rock is where the ankle sensor puts the foot's CoP (a point
+                # contact): this also follows a sole creeping over the rock
+                cop, fz = self._cop_in_foot(s, readings.sensordata)
+                if fz > 5.0 * self.threshold_N and np.isfinite(cop).all():
+                    self._point_in_foot[s] = cop
+            point = d.xpos[body] + R_foot @ self._point_in_foot[s]
+            mujoco.mj_jac(self.model, d, self._jacp, self._jacr, point, body)
+            v_point = self._jacp @ d.qvel
+            z_sole = d.site_xmat[self._sole_site[s]].reshape(3, 3)[:, 2]
+            if self._rock:
+                target = self._anchor_in_world[s] + self._rock_radius * z_sole
+                scale = 1.0
+            else:
+                target = self._anchor_in_world[s]
+                tilt = math.acos(max(-1.0, min(1.0, float(z_sole[2]))))
+                scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
+            Y = np.vstack([target - point, -v_point])
+            S = P + np.diag([self.r_pos * scale, self.r_vel * scale])
+            K = P @ np.linalg.inv(S)
+            X = X + K @ Y
+            P = (np.eye(2) - K) @ P
+            any_measured = True
+            if self._rock:
+                omega_foot = self._jacr @ d.qvel
+                self._point_in_foot[s] = self._point_in_foot[s] + R_foot.T @ (
+                    self._rock_radius * np.cross(omega_foot, z_sole) * dt
+                )
+        self._P = 0.5 * (P + P.T)
+        accel_error = (X[1] - self._v) / dt
+        self._accel_error += self._beta * (accel_error - self._accel_error)
+        self._aided = any_measured
+        self._p, self._v = X[0].copy(), X[1].copy()
+        if any_measured:
+            d.qpos[0:3] = self._p
+            d.qvel[0:3] = self._v
+            self._kinematics()
+        return d
+
+    @property
+    def gyro_bias_estimate(self) -> np.ndarray:
+        """The attitude filter's gyro bias estimate, in the IMU frame, shape ``(3,)`` in [rad/s]."""
+        return self._bias.copy()
