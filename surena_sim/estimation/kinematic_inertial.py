@@ -57,7 +57,8 @@ class KinematicInertialEstimator:
         attitude_ki: gyro bias gain, in [rad/s^2].
         accel_process_std: acceleration process noise of the Kalman filter, in [m/s^2].
         position_std: leg-kinematics position measurement noise, in [m].
-        velocity_std: leg-kinematics velocity measurement noise, in [m/s].
+        velocity_std: leg-kinematics velocity measurement noise, in [m/s] (5x that with quantised
+            encoders, whose velocities are differentiated).
         joint_velocity_cutoff_hz: low-pass cutoff of the differentiated quantised encoders, in [Hz].
         contact_force_threshold_N: ground normal force above which a foot counts as loaded, in [N].
 
@@ -69,11 +70,11 @@ class KinematicInertialEstimator:
         period_s: float,
         *,
         attitude_kp: float = 1.0,
-        attitude_ki: float = 0.05,
+        attitude_ki: float = 0.1,
         accel_process_std: float = 0.5,
         position_std: float = 0.002,
         velocity_std: float = 0.01,
-        joint_velocity_cutoff_hz: float = 50.0,
+        joint_velocity_cutoff_hz: float = 20.0,
         contact_force_threshold_N: float = 20.0,
         aiding_time_constant_s: float = 0.02,
     ) -> None:
@@ -86,6 +87,7 @@ class KinematicInertialEstimator:
         self.q_accel = float(accel_process_std) ** 2
         self.r_pos = float(position_std) ** 2
         self.r_vel = float(velocity_std) ** 2
+        self.r_vel_quantised = (5.0 * float(velocity_std)) ** 2  # differentiated encoders are noisier
         tau = 1.0 / (2.0 * math.pi * float(joint_velocity_cutoff_hz))
         self._alpha = self.dt / (tau + self.dt)
         self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
@@ -224,6 +226,7 @@ class KinematicInertialEstimator:
             self._qd = np.array(readings.joint_velocity_radps, dtype=float)
         else:
             self._qd += self._alpha * ((q - self._q_prev) / dt - self._qd)
+        r_vel = self.r_vel if readings.joint_velocity_radps is not None else self.r_vel_quantised
         self._q_prev = np.array(q, dtype=float)
         # 2. translation prediction with the previous attitude
         R_body = np.zeros(9)
@@ -296,7 +299,7 @@ class KinematicInertialEstimator:
                 tilt = math.acos(max(-1.0, min(1.0, float(z_sole[2]))))
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
             Y = np.vstack([target - point, -v_point])
-            S = P + np.diag([self.r_pos * scale, self.r_vel * scale])
+            S = P + np.diag([self.r_pos * scale, r_vel * scale])
             K = P @ np.linalg.inv(S)
             X = X + K @ Y
             P = (np.eye(2) - K) @ P
