@@ -5,6 +5,10 @@ into the run, judged by the run's own verdict over the 5 s after the push); dire
 process pool (default: one process per core) or a Dask cluster (``--backend dask --scheduler ADDRESS``).
 Writes ``stress.csv``, ``stress.json``, ``stress.png`` and the journal ``journal.jsonl`` into ``--out``;
 ``--resume`` continues an interrupted sweep from its journal.
+
+``--vary KEY=V1,V2,...`` runs the map once per value of a scenario key (``--set KEY=V``), each in
+``--out``/vary/KEY=V/ with its own journal, and writes ``robustness.csv`` and ``robustness.png`` (capacity
+against the value) into ``--out``.
 """
 
 from __future__ import annotations
@@ -97,6 +101,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=[],
         help="another sweep to draw in stress.png",
     )
+    p.add_argument(
+        "--vary",
+        metavar="KEY=V1,V2,...",
+        default=None,
+        help="run the map per value of a scenario key; writes robustness.csv / robustness.png",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
         "--set",
@@ -116,6 +126,16 @@ def _main(args: argparse.Namespace) -> int:
     from surena_sim.stress.backends import make_backend
 
     scenario = resolve_scenario(args.scenario, args.controller, args.overrides)
+    vary = None
+    if args.vary is not None:
+        from surena_sim.stress import robustness
+
+        key, values = robustness.parse_vary(args.vary)
+        # every value validated before anything runs or is written
+        vary = [
+            (v, resolve_scenario(args.scenario, args.controller, [*args.overrides, f"{key}={v}"]))
+            for v in values
+        ]
     if args.angles is not None:
         angles = sweep.sorted_unique(sweep.parse_floats(args.angles, "--angles"))
     else:
@@ -142,6 +162,8 @@ def _main(args: argparse.Namespace) -> int:
     geometry = sweep.scenario_geometry(scenario)
     build_controller(scenario.controller.name, scenario.controller.params, geometry.robot)  # fail fast
     backend = make_backend(args.backend, args.workers or os.cpu_count(), args.scheduler)
+    if vary is not None:
+        return _vary(args, key, vary, settings, out_dir, backend)
     _LOG.info(
         "stress %s / %s on the %s backend (%d workers)",
         scenario.name,
@@ -173,4 +195,35 @@ def _main(args: argparse.Namespace) -> int:
     for name in ("csv", "json", "png"):
         if name in paths:
             print(f"{name}: {paths[name]}")
+    return 0
+
+
+def _vary(args: argparse.Namespace, key: str, vary: list, settings, out_dir: Path, backend) -> int:
+    """Run the map per value of ``key`` and write the robustness curves."""
+    from surena_sim.stress import report, robustness, sweep
+
+    rows = []
+    for value, scenario in vary:
+        folder = robustness.value_folder(out_dir, key, value)
+        resume = bool(args.resume and (folder / "journal.jsonl").exists())
+        result = sweep.run_sweep(
+            scenario,
+            settings,
+            out_dir=folder,
+            backend=backend,
+            resume=resume,
+            progress=not args.no_progress,
+            geometry=sweep.scenario_geometry(scenario),
+        )
+        report.write_results(result, folder)
+        row = robustness.rows_for(key, value, scenario.terrain.kind, result.directions)
+        rows.append(row)
+        print(
+            f"{key}={value}: min ratio {row['min_ratio']:.3f}, mean {row['mean_ratio']:.3f} "
+            f"({result.runs_executed} runs simulated, {result.runs_reused} from the journal)"
+        )
+    paths = robustness.write_results(rows, out_dir, key, overlays=args.overlay)
+    print(robustness.csv_text(rows), end="")
+    for name in ("csv", "png"):
+        print(f"{name}: {paths[name]}")
     return 0
