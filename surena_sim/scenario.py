@@ -83,7 +83,7 @@ class Push:
 
 
 def active_pushes(pushes: tuple[Push, ...], time_s: float) -> tuple[Push, ...]:
-    """The pushes acting at ``time_s`` (half-open windows ``[start, end)``)."""
+    """Return the pushes acting at ``time_s`` (half-open windows ``[start, end)``)."""
     return tuple(p for p in pushes if p.start <= time_s < p.end)
 
 

@@ -27,7 +27,6 @@ from surena_sim.scenario import (
     SensorSpec,
     SimSpec,
     StanceSpec,
-    TerrainSpec,
     load_scenario,
     scenario_from_dict,
     scenario_to_dict,
@@ -89,7 +88,7 @@ def test_paper_rock_recovers_with_the_estimator_and_the_estimate_follows_the_rol
 def test_realistic_sensors_quiet_rock_errors_stay_bounded() -> None:
     """MEMS IMU, 14-bit encoders, noisy F/T on the rock, no push: CoM error < 5 mm, CoM velocity < 0.05 m/s,
     tilt < 5 mrad; the gyro bias estimate moves towards the true bias about the horizontal axes."""
-    sc = load_scenario("quiet-stance", ["terrain.kind=\"rock\"", "stance.support=\"right\"", *REALISTIC])
+    sc = load_scenario("quiet-stance", ['terrain.kind="rock"', 'stance.support="right"', *REALISTIC])
     plant = MujocoPlant(sc)
     est = plant.reset()
     worst = np.zeros(3)
@@ -103,7 +102,7 @@ def test_realistic_sensors_quiet_rock_errors_stay_bounded() -> None:
 
 
 def test_sensor_model_quantises_biases_and_is_seeded() -> None:
-    """Encoders round to whole counts and give no velocity; the gyro carries its bias; same seed, same noise."""
+    """Encoders round to whole counts and give no velocity; the gyro carries its bias; seeded noise."""
     scene = build_scene("floor", "both", 1.0, 0.001)
     import mujoco
 
@@ -127,7 +126,9 @@ def test_sensor_model_quantises_biases_and_is_seeded() -> None:
 def test_control_delay_holds_the_torques_for_that_long() -> None:
     """With a 5 ms delay the initial static torques act for the first 5 steps, then each computed torque
     acts 5 steps after its sample."""
-    sc = Scenario(name="t", duration=1.0, sim=SimSpec(control_delay=0.005), estimator=EstimatorSpec("ground_truth"))
+    sc = Scenario(
+        name="t", duration=1.0, sim=SimSpec(control_delay=0.005), estimator=EstimatorSpec("ground_truth")
+    )
     plant = MujocoPlant(sc)
     est = plant.reset()
     applied, computed = [], []
@@ -136,7 +137,9 @@ def test_control_delay_holds_the_torques_for_that_long() -> None:
         sample = plant.step(_hold(est), ())
         est = sample.estimate
         applied.append(plant.data.ctrl.copy())
-        computed.append(plant._ctrl_queue[-1][1].copy() if len(plant._ctrl_queue) > queue_before - 1 else None)
+        computed.append(
+            plant._ctrl_queue[-1][1].copy() if len(plant._ctrl_queue) > queue_before - 1 else None
+        )
     for k in range(4):
         np.testing.assert_array_equal(applied[k], plant._ctrl0)
     for k in range(5, 12):
@@ -188,7 +191,9 @@ def test_mismatched_model_scales_masses_and_moves_the_trunk_com() -> None:
     np.testing.assert_allclose(c_offset - c0, torso_mass * offset / mass0, atol=1e-9)
     assert mismatched_pinocchio_model(MismatchSpec()) is base
     params = rb.robot_params()
-    assert mismatched_robot_params(params, MismatchSpec(mass_scale=0.9)).mass_kg == pytest.approx(0.9 * params.mass_kg)
+    assert mismatched_robot_params(params, MismatchSpec(mass_scale=0.9)).mass_kg == pytest.approx(
+        0.9 * params.mass_kg
+    )
 
 
 @pytest.mark.parametrize(
@@ -201,7 +206,10 @@ def test_mismatched_model_scales_masses_and_moves_the_trunk_com() -> None:
         (["mismatch.mass_scale=0.0"], r"mismatch.mass_scale: must be > 0"),
         (["mismatch.inertia_scale=-1.0"], r"mismatch.inertia_scale: must be > 0"),
         (['push.0.body="elbow_of_nothing"'], r"push\[0\].body: unknown body 'elbow_of_nothing'"),
-        (['estimator.name="magic"'], r"estimator.name: unknown estimator 'magic' \(valid: kinematic_inertial"),
+        (
+            ['estimator.name="magic"'],
+            r"estimator.name: unknown estimator 'magic' \(valid: kinematic_inertial",
+        ),
         (["sensors.bogus=1.0"], r"sensors.bogus: unknown key"),
     ],
 )
@@ -215,8 +223,14 @@ def test_new_keys_round_trip_and_alias() -> None:
     """The new sections survive to_dict / from_dict; ``sim.sensor_noise`` feeds the F/T noise it aliases."""
     sc = load_scenario(
         "paper-rock",
-        [*REALISTIC, "sim.control_delay=0.002", "mismatch.mass_scale=1.05", "mismatch.friction=0.5",
-         'push.0.body="torso"', "push.0.point=[0.0, 0.0, 0.2]"],
+        [
+            *REALISTIC,
+            "sim.control_delay=0.002",
+            "mismatch.mass_scale=1.05",
+            "mismatch.friction=0.5",
+            'push.0.body="torso"',
+            "push.0.point=[0.0, 0.0, 0.2]",
+        ],
     )
     again = scenario_from_dict(scenario_to_dict(sc), source=sc.source)
     assert again == sc

@@ -154,7 +154,7 @@ BAD_OVERRIDES = [
     (["terrain.friction=0"], r"terrain\.friction: must be > 0"),
     (["terrain.frction=1"], r"terrain\.frction: unknown key \(valid: kind, friction\)"),
     (["colour=1"], r"colour: unknown key \(valid: name, description, duration"),
-    (["push.0.strength=1"], r"push\[0\]\.strength: unknown key \(valid: start, duration, force, body, point\)"),
+    (["push.0.strength=1"], r"push\[0\]\.strength: unknown key \(valid: start, duration, force, body"),
     (["push.1.start=2"], r"push\[1\]\.duration: required key is missing"),
     (["sim.timestep=0.0003"], r"sim\.control_rate: the control period .* whole number of timesteps .*--set"),
     (["sim.control_rate=2000"], r"sim\.control_rate: must not exceed the physics rate 1/timestep = 1000 Hz"),

@@ -1,4 +1,4 @@
-"""State estimation from the robot's own sensors, the sensor models, and the controllers' (possibly wrong) model.
+"""State estimation from the robot's own sensors, sensor models, and the controllers' (possibly wrong) model.
 
 - :mod:`~surena_sim.estimation.sensors`: what the sensors read (pelvis IMU gyro / accelerometer, joint
   encoders, ankle force/torque), with noise, bias and quantisation (``[sensors]``), seeded.

@@ -189,8 +189,10 @@ class KinematicInertialEstimator:
         self._point_in_foot[side] = R_foot.T @ (contact - d.xpos[body])
 
     def _cop_in_foot(self, side: str, sensordata: np.ndarray) -> tuple[np.ndarray, float]:
-        """The foot's CoP on its sole plane from the ankle F/T sensor, in the foot body frame [m], and the
-        normal force [N] (the foot's weight compensated with the estimated orientation)."""
+        """Return the foot's CoP on its sole plane (foot body frame, [m]) and its normal force [N].
+
+        From the ankle F/T sensor, the foot's weight compensated with the estimated orientation.
+        """
         d = self.data
         site = self._ankle_site[side]
         R_site = d.site_xmat[site].reshape(3, 3)

@@ -18,8 +18,11 @@ from surena_sim.state import RobotParams
 
 
 def mismatched_pinocchio_model(mismatch: MismatchSpec, base=None):
-    """Return a copy of the Pinocchio model ``base`` (default :func:`surena_sim.robot.pinocchio_model`) with
-    ``mismatch`` applied; ``base`` itself when the mismatch is the identity (treat it as read-only)."""
+    """Return a copy of the Pinocchio model ``base`` with ``mismatch`` applied.
+
+    ``base`` defaults to :func:`surena_sim.robot.pinocchio_model`; it is returned itself when the mismatch is
+    the identity (treat it as read-only).
+    """
     base = rb.pinocchio_model() if base is None else base
     if mismatch.is_identity:
         return base
@@ -33,13 +36,15 @@ def mismatched_pinocchio_model(mismatch: MismatchSpec, base=None):
         if j == torso_joint:
             lever = lever + offset_in_joint
         model.inertias[j] = pin.Inertia(
-            float(inertia.mass) * mismatch.mass_scale, lever, np.array(inertia.inertia) * mismatch.inertia_scale
+            float(inertia.mass) * mismatch.mass_scale,
+            lever,
+            np.array(inertia.inertia) * mismatch.inertia_scale,
         )
     return model
 
 
 def mismatched_robot_params(robot: RobotParams, mismatch: MismatchSpec) -> RobotParams:
-    """The reduced-model parameters the controllers believe: mass and flywheel inertia scaled."""
+    """Return the reduced-model parameters the controllers believe: mass and flywheel inertia scaled."""
     if mismatch.is_identity:
         return robot
     return dataclasses.replace(

@@ -51,7 +51,7 @@ def parse_vary(text: str) -> tuple[str, list[str]]:
 
 
 def value_folder(out_dir: Path, key: str, value: str) -> Path:
-    """The sweep folder of one value."""
+    """Return the sweep folder of one value."""
     safe = "".join(c if c.isalnum() or c in "-_.+" else "_" for c in value)
     return Path(out_dir) / "vary" / f"{key}={safe}"
 
@@ -121,7 +121,11 @@ def write_plot(rows: Sequence[dict[str, str]], path: Path, key: str) -> Path:
         x = [xs[i] for i in order]
         (line,) = ax.plot(x, [float(sub[i]["min_ratio"]) for i in order], "o-", label=f"{terrain}: min")
         ax.plot(
-            x, [float(sub[i]["mean_ratio"]) for i in order], "s--", color=line.get_color(), alpha=0.6,
+            x,
+            [float(sub[i]["mean_ratio"]) for i in order],
+            "s--",
+            color=line.get_color(),
+            alpha=0.6,
             label=f"{terrain}: mean",
         )
     if not numeric:
