@@ -255,3 +255,26 @@ def test_parse_vary_and_robustness_rows(tmp_path) -> None:
     paths = robustness.write_results([row, {**row, "value": "0.2", "min_ratio": 0.5}], tmp_path, "k")
     assert paths["png"].stat().st_size > 1000
     assert robustness.read_csv(paths["csv"])[1]["min_ratio"] == "0.5000"
+
+
+def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
+    """A push on the right foot slides it over a low-friction floor: the "contact point fixed" assumption
+    breaks, and the CoM estimate error (against the truth) is of the order of the slip, not hidden."""
+    push = Push(start=0.05, duration=0.1, force=(0.0, -250.0, 0.0), body="right_foot")
+    sc = Scenario(
+        name="t",
+        duration=1.0,
+        terrain=TerrainSpec("floor", friction=0.3),
+        stance=StanceSpec("both"),
+        pushes=(push,),
+    )
+    plant = MujocoPlant(sc)
+    est = plant.reset()
+    worst = np.zeros(3)
+    for _ in range(300):
+        sample = plant.step(_hold(est), (push,))
+        est = sample.estimate
+        worst = np.maximum(worst, sample.estimate_error)
+    slip = sample.stance_foot_slip_m
+    assert slip > 0.02
+    assert 0.2 * slip < worst[0] < slip + 0.005, (slip, worst)
