@@ -30,7 +30,9 @@ encoders, ankle force/torque), never the free joint's ``qpos`` / ``qvel``. Per c
 
 A slipping stance foot breaks the "contact point fixed" assumption: the base estimate drifts by the
 slip (the summary's ``max_state_estimate_error`` shows it). The initial pose and velocity are the
-simulator's at reset (the robot starts calibrated, as a real one after an initialisation routine).
+simulator's at reset (the robot starts calibrated, as a real one after an initialisation routine); the
+initial gyro bias estimate is the plant's standstill calibration (the mean of 0.2 s of gyro readings at
+the initial pose, :meth:`SensorModel.standstill_gyro_mean`).
 """
 
 from __future__ import annotations
@@ -57,8 +59,9 @@ class KinematicInertialEstimator:
         attitude_ki: gyro bias gain, in [rad/s^2].
         accel_process_std: acceleration process noise of the Kalman filter, in [m/s^2].
         position_std: leg-kinematics position measurement noise, in [m].
-        velocity_std: leg-kinematics velocity measurement noise, in [m/s] (5x that with quantised
-            encoders, whose velocities are differentiated).
+        velocity_std: leg-kinematics velocity measurement noise, in [m/s].
+        quantised_velocity_std: the same with quantised encoders, whose differentiated velocities are
+            noisy, in [m/s]: the default makes the filter lean on the position measurement and the IMU.
         joint_velocity_cutoff_hz: low-pass cutoff of the differentiated quantised encoders, in [Hz].
         contact_force_threshold_N: ground normal force above which a foot counts as loaded, in [N].
 
@@ -74,7 +77,8 @@ class KinematicInertialEstimator:
         accel_process_std: float = 0.5,
         position_std: float = 0.002,
         velocity_std: float = 0.01,
-        joint_velocity_cutoff_hz: float = 20.0,
+        joint_velocity_cutoff_hz: float = 40.0,
+        quantised_velocity_std: float = 1.0,
         contact_force_threshold_N: float = 20.0,
         aiding_time_constant_s: float = 0.02,
     ) -> None:
@@ -87,7 +91,7 @@ class KinematicInertialEstimator:
         self.q_accel = float(accel_process_std) ** 2
         self.r_pos = float(position_std) ** 2
         self.r_vel = float(velocity_std) ** 2
-        self.r_vel_quantised = (5.0 * float(velocity_std)) ** 2  # differentiated encoders are noisier
+        self.r_vel_quantised = float(quantised_velocity_std) ** 2
         tau = 1.0 / (2.0 * math.pi * float(joint_velocity_cutoff_hz))
         self._alpha = self.dt / (tau + self.dt)
         self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
@@ -146,12 +150,18 @@ class KinematicInertialEstimator:
         self.measured: dict[str, bool] = {s: False for s in self._stance}
 
     # ----------------------------------------------------------------------------------------------
-    def reset(self, qpos0: np.ndarray, qvel0: np.ndarray) -> mujoco.MjData:
-        """Start from the calibrated initial state ``qpos0`` / ``qvel0`` (shapes ``(nq,)``, ``(nv,)``)."""
+    def reset(
+        self, qpos0: np.ndarray, qvel0: np.ndarray, gyro_bias0: np.ndarray | None = None
+    ) -> mujoco.MjData:
+        """Start from the calibrated initial state ``qpos0`` / ``qvel0`` (shapes ``(nq,)``, ``(nv,)``).
+
+        ``gyro_bias0``: the gyro bias from a standstill calibration, IMU frame, shape ``(3,)`` in [rad/s]
+        (default zero).
+        """
         self._p = np.array(qpos0[0:3], dtype=float)
         self._quat = np.array(qpos0[3:7], dtype=float)
         self._v = np.array(qvel0[0:3], dtype=float)
-        self._bias = np.zeros(3)
+        self._bias = np.zeros(3) if gyro_bias0 is None else np.array(gyro_bias0, dtype=float)
         self._P = np.eye(2) * 1e-8
         self._accel_error = np.zeros(3)
         self._aided = False

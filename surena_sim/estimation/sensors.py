@@ -112,6 +112,18 @@ class SensorModel:
         """Whether the encoders are quantised (then they give no velocity)."""
         return self.encoder_resolution > 0.0
 
+    def standstill_gyro_mean(self, data: mujoco.MjData, samples: int = 200) -> np.ndarray:
+        """Return the mean of ``samples`` gyro readings at ``data``'s state, shape ``(3,)`` in [rad/s].
+
+        The robot's standstill calibration before a run (held still in its initial pose, 0.2 s at 1 kHz by
+        default): the mean is the bias plus ``gyro_noise / sqrt(samples)`` of noise (and whatever the
+        robot's true angular velocity is, zero at rest).
+        """
+        gyro = data.sensordata[self._gyro_adr : self._gyro_adr + 3] + self.gyro_bias
+        if self.gyro_noise > 0.0:
+            gyro = gyro + self._rng.normal(0.0, self.gyro_noise, (int(samples), 3)).mean(axis=0)
+        return np.array(gyro, dtype=float)
+
     def read(self, data: mujoco.MjData) -> SensorReadings:
         """Return this tick's readings from ``data`` (after ``mj_step`` / ``mj_step1``)."""
         rng = self._rng

@@ -255,7 +255,9 @@ class MujocoPlant:
         self.sensors.reset()
         mujoco.mj_step1(m, d)
         if self.base_estimator is not None:
-            self._sense_data = self.base_estimator.reset(d.qpos, d.qvel)
+            # standstill calibration of the gyro bias (the robot held still in its initial pose)
+            bias0 = self.sensors.standstill_gyro_mean(d)
+            self._sense_data = self.base_estimator.reset(d.qpos, d.qvel, gyro_bias0=bias0)
         if self._wbc is not None:
             rb.mj_to_pin_q(d.qpos, self._q)
             rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
