@@ -27,6 +27,7 @@ from surena_sim.scenario import (
     SensorSpec,
     SimSpec,
     StanceSpec,
+    TerrainSpec,
     load_scenario,
     scenario_from_dict,
     scenario_to_dict,
