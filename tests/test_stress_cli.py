@@ -141,3 +141,40 @@ def test_bad_input_is_one_line_and_exit_2(extra, message, capsys) -> None:
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("vary", "message"),
+    [
+        ("sim.control_delay=0.0,0.0025", "sim.control_delay: must be a whole number of timesteps"),
+        ("mismatch.mass_scale=1.0,-1.0", "mismatch.mass_scale: must be > 0"),
+        ("sim.control_delay", "--vary"),
+    ],
+)
+def test_vary_bad_value_is_one_line_exit_2_and_writes_nothing(vary, message, tmp_path, capsys) -> None:
+    """Every --vary value is validated before any map runs: one line, exit 2, the output folder untouched."""
+    out = tmp_path / "rob"
+    assert main(["stress", "paper-rock", *LIPM, "--no-progress", "--vary", vary, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_vary_writes_robustness_per_value_and_resumes(tmp_path, capsys) -> None:
+    """Two values of the torque limit on the lipm plant: robustness.csv has one row per value with the
+    per-direction ratios of each value's own stress.csv, and a --resume reuses every run."""
+    out = tmp_path / "rob"
+    args = [*ROCK, "--angles", "0", "--tolerance", "50", "--backend", "serial", "--out", str(out)]
+    args += ["--vary", "controller.params.torque_limit=0.0,190.0"]
+    assert main(args) == 0
+    rows = read_csv(out / "robustness.csv")
+    assert [r["value"] for r in rows] == ["0.0", "190.0"]
+    for row in rows:
+        per_value = read_csv(out / "vary" / f"controller.params.torque_limit={row['value']}" / "stress.csv")
+        assert float(row["ratio_0deg"]) == pytest.approx(float(per_value[0]["ratio"]), abs=1e-4)
+        assert float(row["min_ratio"]) == pytest.approx(float(per_value[0]["ratio"]), abs=1e-4)
+    assert float(rows[1]["min_ratio"]) > float(rows[0]["min_ratio"])  # the hip strategy adds capacity
+    assert (out / "robustness.png").stat().st_size > 1000
+    capsys.readouterr()
+    assert main([*args, "--resume"]) == 0
+    assert capsys.readouterr().out.count("(0 runs simulated") == 2

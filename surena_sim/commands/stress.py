@@ -157,7 +157,7 @@ def _main(args: argparse.Namespace) -> int:
         tolerance_N=args.tolerance,
     )
     out_dir = args.out or Path("runs") / f"stress-{scenario.name}-{scenario.controller.name}"
-    if args.resume and not (out_dir / "journal.jsonl").exists():
+    if args.resume and vary is None and not (out_dir / "journal.jsonl").exists():
         raise SurenaError(f"--resume: no journal in {out_dir} (start the sweep without --resume)")
     geometry = sweep.scenario_geometry(scenario)
     build_controller(scenario.controller.name, scenario.controller.params, geometry.robot)  # fail fast
