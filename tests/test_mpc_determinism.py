@@ -69,8 +69,12 @@ def _daqp(d):
 
 
 def test_polish_matches_daqp_and_ignores_rounding_noise():
-    """On states that push the CP past the CoP limits (active bounds): exact, and noise-free."""
-    ctl = CpMpcController({}, ROBOT)
+    """On states that push the CP past the CoP limits (active bounds): exact, and noise-free.
+
+    The box angle limit keeps the QP of this check what it was written for (1.48 rad per axis, the CoP and
+    torque bounds active; the default disc's diagonal split before a push, 1.04 rad, adds angle rows).
+    """
+    ctl = CpMpcController({"angle_limit_shape": "box"}, ROBOT)
     axis = ctl.axes[0]
     ws = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in)
     ws.use_polish = False
