@@ -104,9 +104,9 @@ class CpMpcParams:
             default: the robot's per-axis limits (``robot.flywheel``, from its joint ranges, 1.5 rad cap).
         torque_limit_shape, angle_limit_shape: ``"box"`` (each axis on its own) or ``"disc"`` (the magnitude);
             default: the robot's (torque a box, angle a disc). A disc is split between the two per-axis QPs
-            so that the flywheel's CP margins point where the CMP must go beyond the usable support
-            (``FlywheelLimits.split_for_margins``; the CP plus the estimated push's CP shift), re-chosen at
-            each solve while the upper body is near upright and held while it is tilted.
+            as the capturability bound would for the estimated push on the usable support
+            (``surena_sim.stress.bound.best_split``), re-chosen at each solve while a push is sensed and the
+            upper body is near upright, held otherwise (diagonal before the first push).
         flywheel_angle_margin: the plan keeps ``|theta| <= flywheel_angle_limit - margin`` at its knots, in
             [rad] (the angle between knots and the push estimate's lag overshoot slightly).
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
