@@ -135,6 +135,8 @@ class KinematicInertialEstimator:
         self._rock_centre = model.geom_pos[support].copy()
         self._rock_radius = float(model.geom_size[support][0]) if self._rock else 0.0
         self._jacp = np.zeros((3, model.nv))
+        self._R_body = np.zeros(9)
+        self._gravity_xyz = tuple(float(x) for x in self._gravity)
         self._jacr = np.zeros((3, model.nv))
         self._quat = np.array([1.0, 0.0, 0.0, 0.0])
         self._p = np.zeros(3)
@@ -203,33 +205,47 @@ class KinematicInertialEstimator:
 
         From the ankle F/T sensor, the foot's weight compensated with the estimated orientation.
         """
+        # 3-vector algebra on Python floats: numpy's per-call overhead dominates at this size
         d = self.data
         site = self._ankle_site[side]
-        R_site = d.site_xmat[site].reshape(3, 3)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = d.site_xmat[site].tolist()
         pos, R_in_foot, h = self._ankle_in_foot[side]
         fa, ta = self._force_adr[side], self._torque_adr[side]
-        weight = self._foot_mass[side] * (R_site.T @ self._gravity)  # in the site frame
-        body = self._foot_body[side]
-        lever = R_site.T @ (d.xipos[body] - d.site_xpos[site])
-        f = -sensordata[fa : fa + 3] - weight
-        tau = -sensordata[ta : ta + 3] - np.cross(lever, weight)
-        fz = float(f[2])
+        m = self._foot_mass[side]
+        gx, gy, gz = self._gravity_xyz
+        # the foot's weight in the site frame: m R_site^T g
+        wx = m * (r00 * gx + r10 * gy + r20 * gz)
+        wy = m * (r01 * gx + r11 * gy + r21 * gz)
+        wz = m * (r02 * gx + r12 * gy + r22 * gz)
+        bx, by, bz = d.xipos[self._foot_body[side]].tolist()
+        sx, sy, sz = d.site_xpos[site].tolist()
+        ex, ey, ez = bx - sx, by - sy, bz - sz
+        lx = r00 * ex + r10 * ey + r20 * ez  # lever = R_site^T (c_foot - site)
+        ly = r01 * ex + r11 * ey + r21 * ez
+        lz = r02 * ex + r12 * ey + r22 * ez
+        f0, f1, f2 = sensordata[fa : fa + 3].tolist()
+        t0, t1, _ = sensordata[ta : ta + 3].tolist()
+        fx, fy, fz = -f0 - wx, -f1 - wy, -f2 - wz
+        tau_x = -t0 - (ly * wz - lz * wy)
+        tau_y = -t1 - (lz * wx - lx * wz)
         if fz <= 1e-6:
             return np.full(3, np.nan), fz
-        x = (h * f[0] - tau[1]) / fz
-        y = (tau[0] + h * f[1]) / fz
+        x = (h * fx - tau_y) / fz
+        y = (tau_x + h * fy) / fz
         return pos + R_in_foot @ np.array([x, y, h]), fz
 
     def _ground_normal_force(self, side: str, sensordata: np.ndarray) -> float:
-        d = self.data
-        R = d.site_xmat[self._ankle_site[side]].reshape(3, 3)
+        R = self.data.site_xmat[self._ankle_site[side]]
         adr = self._force_adr[side]
-        f_parent = R @ sensordata[adr : adr + 3]
-        return float(-f_parent[2] - self._foot_mass[side] * self._gravity[2])
+        f0, f1, f2 = sensordata[adr : adr + 3].tolist()
+        f_parent_z = float(R[6]) * f0 + float(R[7]) * f1 + float(R[8]) * f2
+        return -f_parent_z - self._foot_mass[side] * self._gravity_xyz[2]
 
     # ----------------------------------------------------------------------------------------------
     def update(self, readings: SensorReadings) -> mujoco.MjData:
         """Advance the estimate by one period with ``readings``; returns :attr:`data` (estimated state)."""
+        # The per-axis Kalman filter's 2x2 covariance and the 3-vectors are handled as Python floats:
+        # numpy's per-call overhead (np.cross, a 2x2 inverse) dominated this tick at these sizes.
         dt = self.dt
         d = self.data
         # 1. joints
@@ -241,47 +257,71 @@ class KinematicInertialEstimator:
         r_vel = self.r_vel if readings.joint_velocity_radps is not None else self.r_vel_quantised
         self._q_prev = np.array(q, dtype=float)
         # 2. translation prediction with the previous attitude
-        R_body = np.zeros(9)
+        R_body = self._R_body
         mujoco.mju_quat2Mat(R_body, self._quat)
         R_site = R_body.reshape(3, 3) @ self._R_site_in_body
-        accel = readings.accel_in_imu
-        norm_a = float(np.linalg.norm(accel))
-        a_world = R_site @ accel + self._gravity if norm_a > 1e-6 else np.zeros(3)
-        self._v = self._v + dt * a_world
-        self._p = self._p + dt * self._v
-        b = np.array([dt * dt, dt])
-        self._P = np.array([[1.0, dt], [0.0, 1.0]]) @ self._P @ np.array([[1.0, 0.0], [dt, 1.0]])
-        self._P += self.q_accel * np.outer(b, b)
+        s00, s01, s02, s10, s11, s12, s20, s21, s22 = R_site.ravel().tolist()
+        ax, ay, az = readings.accel_in_imu.tolist()
+        norm_a = math.sqrt(ax * ax + ay * ay + az * az)
+        gx, gy, gz = self._gravity_xyz
+        px, py, pz = self._p.tolist()
+        vx, vy, vz = self._v.tolist()
+        if norm_a > 1e-6:
+            vx += dt * (s00 * ax + s01 * ay + s02 * az + gx)
+            vy += dt * (s10 * ax + s11 * ay + s12 * az + gy)
+            vz += dt * (s20 * ax + s21 * ay + s22 * az + gz)
+        px += dt * vx
+        py += dt * vy
+        pz += dt * vz
+        # P <- F P F^T + q b b^T with F = [[1, dt], [0, 1]], b = [dt^2, dt]
+        p00, p01, p10, p11 = self._P.ravel().tolist()
+        qa = self.q_accel
+        p00, p01, p10 = (
+            p00 + dt * p10 + dt * (p01 + dt * p11) + qa * (dt * dt) * (dt * dt),
+            p01 + dt * p11 + qa * (dt * dt) * dt,
+            p10 + dt * p11 + qa * dt * (dt * dt),
+        )
+        p11 = p11 + qa * dt * dt
         # 3. attitude
-        omega_site = readings.gyro_in_imu - self._bias
+        bx, by, bz = self._bias.tolist()
+        gyro_x, gyro_y, gyro_z = readings.gyro_in_imu.tolist()
+        wx, wy, wz = gyro_x - bx, gyro_y - by, gyro_z - bz
         if self._aided:
             # velocity-aided: a roll / pitch error shows as an acceleration error of the prediction that the
             # leg kinematics correct: dv/dt = -g (dtheta x e_z), so e_z x dv/dt / g = -dtheta (horizontal)
-            error = R_site.T @ (np.cross(np.array([0.0, 0.0, 1.0]), self._accel_error) / self._g)
+            e0, e1, _ = self._accel_error.tolist()
+            cx, cy = -e1 / self._g, e0 / self._g  # e_z x accel_error / g (its z component is 0)
+            ex = s00 * cx + s10 * cy
+            ey = s01 * cx + s11 * cy
+            ez = s02 * cx + s12 * cy
         elif norm_a > 1e-6:
-            up_measured = accel / norm_a
-            up_predicted = R_site.T @ np.array([0.0, 0.0, 1.0])
+            mx, my, mz = ax / norm_a, ay / norm_a, az / norm_a  # measured up
+            ux, uy, uz = s20, s21, s22  # predicted up: R_site^T e_z
             trust = min(1.0, max(0.0, 1.0 - abs(norm_a - self._g) / 2.0))
-            error = np.cross(up_measured, up_predicted) * trust
+            ex = (my * uz - mz * uy) * trust
+            ey = (mz * ux - mx * uz) * trust
+            ez = (mx * uy - my * ux) * trust
         else:
-            error = np.zeros(3)
-        correction = self.kp * error
-        self._bias -= self.ki * error * dt
-        omega_body = self._R_site_in_body @ omega_site
-        mujoco.mju_quatIntegrate(self._quat, self._R_site_in_body @ (omega_site + correction), dt)
+            ex = ey = ez = 0.0
+        kp, ki = self.kp, self.ki
+        self._bias = np.array([bx - ki * ex * dt, by - ki * ey * dt, bz - ki * ez * dt])
+        Rb = self._R_site_in_body
+        omega_body = Rb @ np.array([wx, wy, wz])
+        mujoco.mju_quatIntegrate(self._quat, Rb @ np.array([wx + kp * ex, wy + kp * ey, wz + kp * ez]), dt)
         mujoco.mju_normalize4(self._quat)
         # 4. leg kinematics at the predicted state
-        d.qpos[0:3] = self._p
-        d.qpos[3:7] = self._quat
-        d.qpos[7:] = q
-        d.qvel[0:3] = self._v
-        d.qvel[3:6] = omega_body
-        d.qvel[6:] = self._qd
+        qpos, qvel = d.qpos, d.qvel
+        qpos[0:3] = (px, py, pz)
+        qpos[3:7] = self._quat
+        qpos[7:] = q
+        qvel[0:3] = (vx, vy, vz)
+        qvel[3:6] = omega_body
+        qvel[6:] = self._qd
         d.sensordata[:] = readings.sensordata
         d.time = readings.time_s
         self._kinematics()
-        X = np.vstack([self._p, self._v])  # (2, 3): per axis [p, v]
-        P = self._P
+        x_p = [px, py, pz]  # the state per axis: position, velocity
+        x_v = [vx, vy, vz]
         any_measured = False
         for s in self._stance:
             loaded = self._ground_normal_force(s, readings.sensordata) > self.threshold_N
@@ -301,34 +341,56 @@ class KinematicInertialEstimator:
                     self._point_in_foot[s] = cop
             point = d.xpos[body] + R_foot @ self._point_in_foot[s]
             mujoco.mj_jac(self.model, d, self._jacp, self._jacr, point, body)
-            v_point = self._jacp @ d.qvel
-            z_sole = d.site_xmat[self._sole_site[s]].reshape(3, 3)[:, 2]
+            v_point = (self._jacp @ qvel).tolist()
+            sole_rot = d.site_xmat[self._sole_site[s]]
+            zx, zy, zz = float(sole_rot[2]), float(sole_rot[5]), float(sole_rot[8])  # the sole's z axis
+            ox, oy, oz = self._anchor_in_world[s].tolist()
             if self._rock:
-                target = self._anchor_in_world[s] + self._rock_radius * z_sole
+                rr = self._rock_radius
+                target = (ox + rr * zx, oy + rr * zy, oz + rr * zz)
                 scale = 1.0
             else:
-                target = self._anchor_in_world[s]
-                tilt = math.acos(max(-1.0, min(1.0, float(z_sole[2]))))
+                target = (ox, oy, oz)
+                tilt = math.acos(max(-1.0, min(1.0, zz)))
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
-            Y = np.vstack([target - point, -v_point])
-            S = P + np.diag([self.r_pos * scale, r_vel * scale])
-            K = P @ np.linalg.inv(S)
-            X = X + K @ Y
-            P = (np.eye(2) - K) @ P
+            # S = P + diag(r_pos, r_vel) scale, K = P S^-1, X += K Y, P = (I - K) P
+            s00, s01, s10, s11 = p00 + self.r_pos * scale, p01, p10, p11 + r_vel * scale
+            det = s00 * s11 - s01 * s10
+            i00, i01, i10, i11 = s11 / det, -s01 / det, -s10 / det, s00 / det
+            k00 = p00 * i00 + p01 * i10
+            k01 = p00 * i01 + p01 * i11
+            k10 = p10 * i00 + p11 * i10
+            k11 = p10 * i01 + p11 * i11
+            for axis, (t, pt, vp) in enumerate(zip(target, point.tolist(), v_point, strict=True)):
+                y_pos, y_vel = t - pt, -vp
+                x_p[axis] += k00 * y_pos + k01 * y_vel
+                x_v[axis] += k10 * y_pos + k11 * y_vel
+            p00, p01, p10, p11 = (
+                (1.0 - k00) * p00 - k01 * p10,
+                (1.0 - k00) * p01 - k01 * p11,
+                -k10 * p00 + (1.0 - k11) * p10,
+                -k10 * p01 + (1.0 - k11) * p11,
+            )
             any_measured = True
             if self._rock:
-                omega_foot = self._jacr @ d.qvel
-                self._point_in_foot[s] = self._point_in_foot[s] + R_foot.T @ (
-                    self._rock_radius * np.cross(omega_foot, z_sole) * dt
+                o0, o1, o2 = (self._jacr @ qvel).tolist()  # the foot's angular velocity
+                step = self._rock_radius * dt
+                roll = np.array(
+                    [(o1 * zz - o2 * zy) * step, (o2 * zx - o0 * zz) * step, (o0 * zy - o1 * zx) * step]
                 )
-        self._P = 0.5 * (P + P.T)
-        accel_error = (X[1] - self._v) / dt
-        self._accel_error += self._beta * (accel_error - self._accel_error)
+                self._point_in_foot[s] = self._point_in_foot[s] + R_foot.T @ roll
+        sym = 0.5 * (p01 + p10)
+        self._P = np.array([[p00, sym], [sym, p11]])
+        beta = self._beta
+        err = self._accel_error
+        self._accel_error = np.array(
+            [e + beta * ((xv - v) / dt - e) for e, xv, v in zip(err.tolist(), x_v, (vx, vy, vz), strict=True)]
+        )
         self._aided = any_measured
-        self._p, self._v = X[0].copy(), X[1].copy()
+        self._p, self._v = np.array(x_p), np.array(x_v)
         if any_measured:
-            d.qpos[0:3] = self._p
-            d.qvel[0:3] = self._v
+            qpos[0:3] = x_p
+            qvel[0:3] = x_v
             self._kinematics()
         return d
 
