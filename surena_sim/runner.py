@@ -430,10 +430,24 @@ def _fill_support_columns(rec: Recording) -> None:
     tab = rec.table
     if not len(tab):
         return
+    index = rec.support_index
+    # the loop appends polygons in time order, so each one's rows are a contiguous run: slice them (a
+    # boolean mask per polygon was quadratic in the run's length on the rock, where the support point
+    # rolls and the polygon changes nearly every tick)
+    ordered = bool(np.all(index[1:] >= index[:-1]))
+    if ordered:
+        ks = np.arange(len(rec.supports))
+        bounds = zip(np.searchsorted(index, ks, "left"), np.searchsorted(index, ks, "right"), strict=True)
     for k, poly in enumerate(rec.supports):
-        sel = rec.support_index == k
-        if not sel.any():
-            continue
+        if ordered:
+            start, stop = next(bounds)
+            if start == stop:
+                continue
+            sel = slice(int(start), int(stop))
+        else:
+            sel = index == k
+            if not sel.any():
+                continue
         lo, hi = poly.bounds()
         tab[sel, _C["support_xmin_m"]] = lo[0]
         tab[sel, _C["support_xmax_m"]] = hi[0]
