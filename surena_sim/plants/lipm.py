@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -82,6 +83,7 @@ class LipmPlant:
         self.omega = robot.omega_radps
         self.fz = robot.weight_N
         self.inertia = np.asarray(robot.flywheel_inertia_kgm2, dtype=float)
+        self._inertia_xy = tuple(float(i) for i in self.inertia[:2])
         self.limits = robot.flywheel
         self.reset()
 
@@ -135,16 +137,24 @@ class LipmPlant:
         """Apply ``command`` (CoP clipped to the polygon, torque to the limit) over one control period."""
         self.cop = self.support.closest_point(np.asarray(command.cop_ref_in_world, dtype=float)[:2])
         self.torque = self.limits.clip_torque(np.asarray(command.flywheel_torque_ref, dtype=float)[:2])
-        cmp = self.cmp()
+        cmp_x, cmp_y = self.cmp().tolist()
         t0 = self.time_s
         impulse = np.zeros(3)
+        # the state as Python floats while it is integrated (numpy's per-call overhead dominated here)
+        state = (*self.com.tolist(), *self.vel.tolist(), *self.angle.tolist(), *self.momentum.tolist())
+        torque = self.torque.tolist()
         for j in range(self.n_substeps):
             a, b = t0 + j * self.timestep_s, t0 + (j + 1) * self.timestep_s
             cuts = sorted({a, b, *(x for p in pushes for x in (p.start, p.end) if a < x < b)})
             for lo, hi in itertools.pairwise(cuts):
                 force = push_force_at(pushes, 0.5 * (lo + hi))
                 impulse += force * (hi - lo)
-                self._advance(hi - lo, cmp, force[:2])
+                fx, fy, _ = force.tolist()
+                state = self._advance_state(state, hi - lo, (cmp_x, cmp_y), torque, (fx, fy))
+        self.com = np.array(state[0:2])
+        self.vel = np.array(state[2:4])
+        self.angle = np.array(state[4:6])
+        self.momentum = np.array(state[6:8])
         self._k += 1
         estimate = self._estimate(push_force_at(pushes, self.time_s))
         return PlantSample(
@@ -156,20 +166,46 @@ class LipmPlant:
             failure=self._failure(estimate),
         )
 
+    def _advance_state(
+        self,
+        state: tuple[float, ...],
+        dt: float,
+        cmp: tuple[float, float],
+        torque: list[float],
+        force_xy: tuple[float, float],
+    ) -> tuple[float, ...]:
+        """Exact integration over ``dt`` with the CMP, torque and push held, on Python floats.
+
+        ``state``: ``(c_x, c_y, v_x, v_y, roll, pitch, H_x, H_y)``; returns the state after ``dt``.
+        """
+        w = self.omega
+        mww = self.robot.mass_kg * w * w
+        # numpy's cosh / sinh (its own SIMD kernels: math.cosh rounds differently in the last bit)
+        ch, sh = float(np.cosh(w * dt)), float(np.sinh(w * dt))
+        out = [0.0] * 8
+        for k in (0, 1):
+            c, v = state[k], state[2 + k]
+            eq = cmp[k] - force_xy[k] / mww  # equilibrium of cddot = w^2 (c - eq)
+            x = c - eq
+            out[k] = eq + x * ch + v / w * sh
+            out[2 + k] = x * w * sh + v * ch
+            tau, mom = torque[k], state[6 + k]
+            out[4 + k] = state[4 + k] + (mom * dt + 0.5 * tau * dt * dt) / self._inertia_xy[k]
+            out[6 + k] = mom + tau * dt
+        return tuple(out)
+
     def _advance(self, dt: float, cmp: np.ndarray, force_xy: np.ndarray) -> None:
         """Exact integration over ``dt`` with the CMP, torque and push held."""
-        w = self.omega
-        eq = cmp - force_xy / (self.robot.mass_kg * w * w)  # equilibrium of cddot = w^2 (c - eq)
-        x = self.com - eq
-        ch, sh = np.cosh(w * dt), np.sinh(w * dt)
-        self.com = eq + x * ch + self.vel / w * sh
-        self.vel = x * w * sh + self.vel * ch
-        self.angle = self.angle + (self.momentum * dt + 0.5 * self.torque * dt * dt) / self.inertia
-        self.momentum = self.momentum + self.torque * dt
+        state = (*self.com.tolist(), *self.vel.tolist(), *self.angle.tolist(), *self.momentum.tolist())
+        state = self._advance_state(
+            state, dt, tuple(np.asarray(cmp, dtype=float).tolist()), self.torque.tolist(), tuple(force_xy)
+        )
+        self.com, self.vel = np.array(state[0:2]), np.array(state[2:4])
+        self.angle, self.momentum = np.array(state[4:6]), np.array(state[6:8])
 
     def _failure(self, estimate: StateEstimate) -> str | None:
-        values = np.concatenate([self.com, self.vel, self.momentum, self.angle])
-        if not np.all(np.isfinite(values)):
+        values = (*self.com.tolist(), *self.vel.tolist(), *self.momentum.tolist(), *self.angle.tolist())
+        if not all(math.isfinite(v) for v in values):
             return "non-finite state"
         ratio = self.limits.angle_ratio(self.angle)
         if ratio > 1.0:
