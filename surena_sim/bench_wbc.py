@@ -40,7 +40,9 @@ def run_wbc_benchmark(
         ``"controller_us_mean"`` (the balance controller, amortised),
         ``"estimate_us": {median, p99}`` (the state estimate, timed again apart), ``"mj_step_us": {median,
         p99}, "tick_over_step"``: ratio of medians, ``"real_time_factor"``: simulated over wall time of the
-        control loop (without the extra estimate timing)``}``.
+        control loop (without the extra estimate timing), ``"tick_cpu_us_mean", "mj_step_cpu_us_mean",
+        "tick_over_step_cpu"``: the same ratio on this thread's CPU time (means; ``time.thread_time``),
+        which other processes' load on a shared machine distorts less than wall time``}``.
 
     """
     from surena_sim.plants import robot_params_for
@@ -68,10 +70,12 @@ def run_wbc_benchmark(
     qp_us = np.empty(ticks)
     terms_us = np.full(ticks, np.nan)
     build_us = np.full(ticks, np.nan)
+    tick_cpu_us = np.empty(ticks)
     loop_start = None
     for i in range(warmup + ticks):
         if i == warmup:
             loop_start = time.perf_counter()
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         if i % ctrl_every == 0:
             command = ctrl.step(est)
@@ -79,9 +83,11 @@ def run_wbc_benchmark(
         sample = plant.step(command, ())
         est = sample.estimate
         t1 = time.perf_counter()
+        c1 = time.thread_time()
         if i >= warmup:
             k = i - warmup
             tick_us[k] = (t1 - t0) * 1e6
+            tick_cpu_us[k] = (c1 - c0) * 1e6
             ctrl_us[k] = (tc - t0) * 1e6
             te = time.perf_counter()
             plant.estimator.estimate(plant.data)  # timed again on its own (same state, result unused)
@@ -99,15 +105,20 @@ def run_wbc_benchmark(
     data = mujoco.MjData(model)
     plant.scene.reset_data(data)
     step_us = np.empty(ticks)
+    step_cpu_us = np.empty(ticks)
     for _ in range(warmup):
         mujoco.mj_step(model, data)
     plant.scene.reset_data(data)
     for k in range(ticks):
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         mujoco.mj_step(model, data)
         step_us[k] = (time.perf_counter() - t0) * 1e6
+        step_cpu_us[k] = (time.thread_time() - c0) * 1e6
     step_stats = _stats(step_us * plant.substeps)
     tick_stats = _stats(tick_us)
+    step_cpu_mean = float(np.mean(step_cpu_us)) * plant.substeps
+    tick_cpu_mean = float(np.mean(tick_cpu_us))
     return {
         "scene": f"{terrain}/{support}",
         "ticks": ticks,
@@ -120,6 +131,9 @@ def run_wbc_benchmark(
         "estimate_us": _stats(est_us),
         "mj_step_us": step_stats,
         "tick_over_step": tick_stats["median"] / step_stats["median"],
+        "tick_cpu_us_mean": tick_cpu_mean,
+        "mj_step_cpu_us_mean": step_cpu_mean,
+        "tick_over_step_cpu": tick_cpu_mean / step_cpu_mean,
         "real_time_factor": ticks * period / loop_wall,
     }
 
@@ -135,6 +149,7 @@ def run_wbc_benchmarks(ticks: int = 2000, controller: str = "cp_mpc") -> dict[st
 
     Returns:
         ``{"terrains": {terrain: run_wbc_benchmark(...)}, "tick_over_step": worst terrain's ratio,
+        "tick_over_step_cpu": worst terrain's CPU-time ratio,
         "real_time_factor": worst terrain's factor, "worst_terrain", "goal_tick_over_step"}``.
 
     """
@@ -142,6 +157,7 @@ def run_wbc_benchmarks(ticks: int = 2000, controller: str = "cp_mpc") -> dict[st
     worst = max(per_terrain, key=lambda t: per_terrain[t]["tick_over_step"])
     return {
         "tick_over_step": per_terrain[worst]["tick_over_step"],
+        "tick_over_step_cpu": max(r["tick_over_step_cpu"] for r in per_terrain.values()),
         "real_time_factor": min(r["real_time_factor"] for r in per_terrain.values()),
         "worst_terrain": worst,
         "goal_tick_over_step": TICK_OVER_STEP_GOAL,

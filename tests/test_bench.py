@@ -16,8 +16,11 @@ def test_wbc_bench_covers_every_terrain_and_reports_the_worst_ratio():
         # the tick holds a physics step, an estimate and a whole-body solve: it is slower than a bare step
         assert r["tick_us"]["median"] > r["mj_step_us"]["median"], terrain
         assert r["wbc_us"]["median"] >= r["qp_solve_us"]["median"] > 0.0, terrain
+        assert r["tick_over_step_cpu"] == pytest.approx(r["tick_cpu_us_mean"] / r["mj_step_cpu_us_mean"])
+        assert r["tick_cpu_us_mean"] > r["mj_step_cpu_us_mean"] > 0.0, terrain
     worst = max(r["tick_over_step"] for r in result["terrains"].values())
     assert result["tick_over_step"] == worst
+    assert result["tick_over_step_cpu"] == max(r["tick_over_step_cpu"] for r in result["terrains"].values())
     assert result["terrains"][result["worst_terrain"]]["tick_over_step"] == worst
     assert result["real_time_factor"] == min(r["real_time_factor"] for r in result["terrains"].values())
 
