@@ -21,7 +21,7 @@ Computed:
   (``z = support height``), the measured flywheel torque = the moment of the ground reaction about the CoM,
   ``Hdot = sum_i (p_i - c) x f_i + tau_i``, the CMP (the line through the CoM parallel to the GRF meets the
   support plane), the capture point with ``omega = sqrt(g / (c_z - support height))``.
-- Torso (body ``torso``) tilt about world x and y: angles of its z axis, ``roll = atan2(-z_y, z_z)``,
+- Torso (the robot's torso body) tilt about world x and y: angles of its z axis, ``roll = atan2(-z_y, z_z)``,
   ``pitch = atan2(z_x, z_z)``.
 
 Timing: kinematic quantities (CoM, momenta) are those of the current ``qpos`` / ``qvel``; the sensor readings,
@@ -39,6 +39,7 @@ import pinocchio as pin
 
 from surena_sim import robot as rb
 from surena_sim.contacts import SupportTracker
+from surena_sim.robots.description import SIDES
 from surena_sim.scene import Scene
 from surena_sim.state import FootWrench, StateEstimate
 from surena_sim.support import SupportPolygon
@@ -64,7 +65,7 @@ class StateEstimator:
     ) -> None:
         self.scene = scene
         self.model = scene.model
-        self.pin_model = rb.pinocchio_model() if pin_model is None else pin_model
+        self.pin_model = rb.pinocchio_model(robot=scene.robot) if pin_model is None else pin_model
         rb.check_joint_order(scene.robot_model, self.pin_model)
         self.pin_data = self.pin_model.createData()
         self.support_tracker = SupportTracker(scene)
@@ -78,7 +79,7 @@ class StateEstimator:
         self._v = np.zeros(self.pin_model.nv)
         self._R = np.zeros(9)
         self._feet = []
-        for side in rb.SIDES:
+        for side in SIDES:
             body = scene.foot_body_ids[side]
             self._feet.append(
                 (
@@ -103,7 +104,7 @@ class StateEstimator:
             if foot[0] == side:
                 self.support_tracker.points_in_world(data)
                 return self._foot_wrench(data, foot, self.support_tracker.touching[side])
-        raise KeyError(f"unknown side {side!r}; valid: {', '.join(rb.SIDES)}")
+        raise KeyError(f"unknown side {side!r}; valid: {', '.join(SIDES)}")
 
     def _foot_wrench(self, data: mujoco.MjData, foot: tuple, touching: bool = True) -> FootWrench:
         # 3-vector algebra on Python floats: numpy's per-call overhead dominates at this size

@@ -1,6 +1,10 @@
-"""The robot: names (once), the Pinocchio model from the MJCF, the MuJoCo <-> Pinocchio state conversion.
+"""The robot's model: MuJoCo and Pinocchio models of a robot description, state conversion, measurements.
 
-Everything else in the package takes body, site, joint, actuator and sensor names from here.
+The roles (which body is the root, the feet, the torso; which joints are the legs ...) come from a
+:class:`~surena_sim.robots.description.RobotDescription` (default: the built-in ``surena3``); every function
+here that needs them takes ``robot`` (``None``: ``surena3``). The module-level names (``ROOT_BODY``,
+``JOINT_NAMES``, ``foot_body`` ...) are those of ``surena3``, kept for code written before robots were
+selectable; new code reads them from the description.
 
 State conventions (the only place they are converted):
 
@@ -13,9 +17,9 @@ State conventions (the only place they are converted):
   :func:`check_joint_order`).
 
 Upper-body ("flywheel") inertia, the quantity of the paper's Table I (trunk 8 kg m^2, arms 3 kg m^2), is
-measured by :func:`upper_body_inertia` as the composite inertia of the trunk (waist links, torso, head:
-everything above the waist joints minus the arms) and of the two arms **about the whole-body CoM, world x and
-y axes, in keyframe ``stand``**: the axes about which the reduced model's flywheel turns.
+measured by :func:`upper_body_inertia` as the composite inertia of the trunk (the upper-body root's subtree
+minus the arms: for ``surena3`` waist links, torso, head) and of the two arms **about the whole-body CoM,
+world x and y axes, in the standing keyframe**: the axes about which the reduced model's flywheel turns.
 """
 
 from __future__ import annotations
@@ -30,70 +34,73 @@ import numpy as np
 
 from surena_sim.errors import ModelError
 from surena_sim.flywheel import FlywheelLimits
-from surena_sim.paths import robot_xml
+from surena_sim.robots import surena3 as _surena3
+from surena_sim.robots.description import SIDES, RobotDescription
 from surena_sim.state import GRAVITY_MPS2, RobotParams
 
-SIDES = ("left", "right")
-ROOT_BODY = "pelvis"
-ROOT_JOINT = "root"
-TORSO_BODY = "torso"
-STAND_KEY = "stand"
-IMU_SITE = "imu"
+_S3 = _surena3.describe()
 
-LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-WAIST_JOINTS = ("waist_yaw", "waist_pitch", "waist_roll")
-ARM_JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow")
+# ``surena3``'s roles under their historical names (read them from a RobotDescription in new code)
+ROOT_BODY = _S3.root_body
+ROOT_JOINT = _S3.root_joint
+TORSO_BODY = _S3.torso_body
+STAND_KEY = _S3.stand_key
+IMU_SITE = _S3.imu_site
+LEG_JOINTS = _surena3.LEG_JOINTS
+WAIST_JOINTS = _surena3.WAIST_JOINTS
+ARM_JOINTS = _surena3.ARM_JOINTS
 
 #: Hinge joints in model order; every actuator has its joint's name.
-JOINT_NAMES: tuple[str, ...] = (
-    tuple(f"{s}_{j}" for s in SIDES for j in LEG_JOINTS)
-    + WAIST_JOINTS
-    + tuple(f"{s}_{j}" for s in SIDES for j in ARM_JOINTS)
-)
+JOINT_NAMES: tuple[str, ...] = _S3.leg_joints + _S3.waist_joints + _S3.arm_joints
 ACTUATOR_NAMES = JOINT_NAMES
 
 #: Bodies whose subtrees make up the arms; the trunk is the subtree of ``WAIST_ROOT_BODY`` minus the arms.
-WAIST_ROOT_BODY = "waist_yaw_link"
-ARM_ROOT_BODIES = ("left_shoulder_pitch_link", "right_shoulder_pitch_link")
+WAIST_ROOT_BODY = _S3.upper_body_root
+ARM_ROOT_BODIES = _S3.arm_root_bodies
 
-IMU_QUAT_SENSOR = "imu_quat"
-IMU_GYRO_SENSOR = "imu_gyro"
-IMU_ACCEL_SENSOR = "imu_accel"
+IMU_QUAT_SENSOR = _S3.imu_quat_sensor
+IMU_GYRO_SENSOR = _S3.imu_gyro_sensor
+IMU_ACCEL_SENSOR = _S3.imu_accel_sensor
+
+
+def default_robot() -> RobotDescription:
+    """The built-in ``surena3`` description."""
+    return _S3
 
 
 def foot_body(side: str) -> str:
-    """Name of the foot body of ``side`` (``"left"`` / ``"right"``)."""
-    return f"{side}_foot"
+    """Name of the foot body of ``side`` (``"left"`` / ``"right"``) of ``surena3``."""
+    return _S3.leg(side).foot_body
 
 
 def sole_site(side: str) -> str:
-    """Name of the site at the sole centre, on the sole surface."""
-    return f"{side}_sole"
+    """Name of the site at the sole centre, on the sole surface (``surena3``)."""
+    return _S3.leg(side).sole_site
 
 
 def sole_geom(side: str) -> str:
-    """Name of the sole box geom."""
-    return f"{side}_sole_geom"
+    """Name of the sole box geom (``surena3``)."""
+    return _S3.leg(side).sole_geom
 
 
 def ankle_site(side: str) -> str:
-    """Name of the site of the ankle force/torque sensor (in the foot body)."""
-    return f"{side}_ankle_ft"
+    """Name of the site of the ankle force/torque sensor (in the foot body; ``surena3``)."""
+    return _S3.leg(side).ankle_site
 
 
 def ankle_force_sensor(side: str) -> str:
-    """Name of the ankle ``<force>`` sensor (force on the foot from its parent, site frame)."""
-    return f"{side}_ankle_force"
+    """Name of the ankle ``<force>`` sensor (force on the foot from its parent, site frame; ``surena3``)."""
+    return _S3.leg(side).ankle_force_sensor
 
 
 def ankle_torque_sensor(side: str) -> str:
-    """Name of the ankle ``<torque>`` sensor (torque about the site, site frame)."""
-    return f"{side}_ankle_torque"
+    """Name of the ankle ``<torque>`` sensor (torque about the site, site frame; ``surena3``)."""
+    return _S3.leg(side).ankle_torque_sensor
 
 
 def hip_pitch_joint(side: str) -> str:
-    """Name of the hip pitch joint of ``side``."""
-    return f"{side}_hip_pitch"
+    """Name of the hip pitch joint of ``side`` (``surena3``)."""
+    return _S3.hip_pitch_joint(side)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -101,9 +108,17 @@ def hip_pitch_joint(side: str) -> str:
 # --------------------------------------------------------------------------------------------------------
 
 
-def load_mujoco_model(path: Path | None = None) -> mujoco.MjModel:
-    """Load the robot alone as a compiled MuJoCo model (default ``models/surena3.xml``)."""
-    path = robot_xml() if path is None else Path(path)
+def load_mujoco_model(path: Path | None = None, robot: RobotDescription | None = None) -> mujoco.MjModel:
+    """Load the robot alone as a fresh compiled MuJoCo model: ``path``, else ``robot`` (default surena3)."""
+    if path is None:
+        robot = _S3 if robot is None else robot
+        if robot.mjcf_xml is not None:
+            try:
+                return robot.mujoco_spec().compile()
+            except ValueError as exc:
+                raise ModelError(f"robot {robot.name}: does not compile: {exc}") from exc
+        path = robot.mjcf_path
+    path = Path(path)
     if not path.is_file():
         raise ModelError(f"robot model not found: {path}")
     try:
@@ -119,15 +134,19 @@ def _pinocchio_model_cached(path: str):
     return pin.buildModelFromMJCF(path)
 
 
-def pinocchio_model(path: Path | None = None):
+def pinocchio_model(path: Path | None = None, robot: RobotDescription | None = None):
     """Pinocchio model (free flyer root) from the same MJCF; cached per path, treat it as read-only.
 
-    Callers create their own ``model.createData()``.
+    ``path`` (a file), else ``robot``'s model file (default surena3). Callers create their own
+    ``model.createData()``.
     """
-    path = robot_xml() if path is None else Path(path)
+    path = (_S3 if robot is None else robot).model_file() if path is None else Path(path)
     if not path.is_file():
         raise ModelError(f"robot model not found: {path}")
-    return _pinocchio_model_cached(str(path.resolve()))
+    try:
+        return _pinocchio_model_cached(str(path.resolve()))
+    except (RuntimeError, ValueError) as exc:
+        raise ModelError(f"{path}: Pinocchio cannot read it: {' '.join(str(exc).split())[:160]}") from exc
 
 
 def check_joint_order(mj_model: mujoco.MjModel, pin_model) -> None:
@@ -255,28 +274,33 @@ def _composite_inertia(
     return out
 
 
-def stand_data(model: mujoco.MjModel) -> mujoco.MjData:
-    """MjData at keyframe ``stand`` after ``mj_forward`` (raises ModelError without the keyframe)."""
-    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, STAND_KEY)
+def stand_data(model: mujoco.MjModel, robot: RobotDescription | None = None) -> mujoco.MjData:
+    """MjData at the standing keyframe after ``mj_forward`` (raises ModelError without the keyframe)."""
+    key_name = (_S3 if robot is None else robot).stand_key
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, key_name)
     if key < 0:
-        raise ModelError(f"model has no keyframe {STAND_KEY!r}")
+        raise ModelError(f"model has no keyframe {key_name!r}")
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, key)
     mujoco.mj_forward(model, data)
     return data
 
 
-def upper_body_inertia(model: mujoco.MjModel, data: mujoco.MjData | None = None) -> UpperBodyInertia:
-    """Trunk and arm inertia about the whole-body CoM (world axes) at ``data`` (default keyframe ``stand``).
+def upper_body_inertia(
+    model: mujoco.MjModel, data: mujoco.MjData | None = None, robot: RobotDescription | None = None
+) -> UpperBodyInertia:
+    """Trunk and arm inertia about the whole-body CoM (world axes) at ``data`` (default the standing key).
 
-    Trunk = the subtree of ``waist_yaw_link`` (waist links, torso, head) minus the arms; arms = the subtrees
-    of the two ``*_shoulder_pitch_link`` bodies. Diagonal terms about world x, y, z, in [kg m^2].
+    Trunk = the subtree of the robot's upper-body root (``surena3``: ``waist_yaw_link``: waist links, torso,
+    head) minus the arms; arms = the subtrees of its arm root bodies. Diagonal terms about world x, y, z,
+    in [kg m^2].
     """
-    data = stand_data(model) if data is None else data
-    root = model.body(ROOT_BODY).id
+    robot = _S3 if robot is None else robot
+    data = stand_data(model, robot) if data is None else data
+    root = model.body(robot.root_body).id
     com = data.subtree_com[root].copy()
-    arms = [b for name in ARM_ROOT_BODIES for b in _subtree_bodies(model, name)]
-    trunk = [b for b in _subtree_bodies(model, WAIST_ROOT_BODY) if b not in arms]
+    arms = [b for name in robot.arm_root_bodies for b in _subtree_bodies(model, name)]
+    trunk = [b for b in _subtree_bodies(model, robot.upper_body_root) if b not in arms]
     return UpperBodyInertia(
         trunk_kgm2=np.diag(_composite_inertia(model, data, trunk, com)).copy(),
         arms_kgm2=np.diag(_composite_inertia(model, data, arms, com)).copy(),
@@ -291,10 +315,10 @@ class ModelFacts:
 
     Attributes:
         mass_kg: total mass, in [kg].
-        com_height_m: CoM height above the soles in ``stand``, in [m].
-        standing_height_m: highest point of the robot's geoms in ``stand``, in [m].
+        com_height_m: CoM height above the soles in the standing keyframe, in [m].
+        standing_height_m: highest point of the robot's geoms in the standing keyframe, in [m].
         foot_length_m, foot_width_m: sole box size, in [m].
-        inertia: trunk / arm inertia about the whole-body CoM (world axes) in ``stand``.
+        inertia: trunk / arm inertia about the whole-body CoM (world axes) in the standing keyframe.
         timestep_s: simulation timestep, in [s].
 
     """
@@ -326,41 +350,49 @@ def _geom_top(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:
     return float(pos[2] + model.geom_rbound[g])
 
 
-def model_facts(model: mujoco.MjModel | None = None) -> ModelFacts:
-    """Measure the robot model (default the bundled one) in keyframe ``stand``."""
-    model = load_mujoco_model() if model is None else model
-    data = stand_data(model)
-    root = model.body(ROOT_BODY).id
-    sole_z = np.mean([data.site(sole_site(s)).xpos[2] for s in SIDES])
+def model_facts(model: mujoco.MjModel | None = None, robot: RobotDescription | None = None) -> ModelFacts:
+    """Measure the robot model (default ``robot``'s, surena3) in its standing keyframe."""
+    robot = _S3 if robot is None else robot
+    model = load_mujoco_model(robot=robot) if model is None else model
+    data = stand_data(model, robot)
+    root = model.body(robot.root_body).id
+    sole_z = np.mean([data.site(robot.leg(s).sole_site).xpos[2] for s in SIDES])
     robot_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] != 0]
     top = max(_geom_top(model, data, g) for g in robot_geoms)
-    sole = model.geom(sole_geom("left"))
+    sole = model.geom(robot.leg("left").sole_geom)
     return ModelFacts(
         mass_kg=float(model.body_subtreemass[root]),
         com_height_m=float(data.subtree_com[root][2] - sole_z),
         standing_height_m=float(top - sole_z),
         foot_length_m=float(2.0 * sole.size[0]),
         foot_width_m=float(2.0 * sole.size[1]),
-        inertia=upper_body_inertia(model, data),
+        inertia=upper_body_inertia(model, data, robot),
         timestep_s=float(model.opt.timestep),
     )
 
 
-PAPER_TORQUE_LIMIT_NM = 190.0
-"""The paper's flywheel torque limit (Table I), in [N m]: a cap on the per-axis limits from the motors."""
+PAPER_TORQUE_LIMIT_NM = _surena3.PAPER_TORQUE_LIMIT_NM
+"""The paper's flywheel torque limit (Table I), in [N m] (``surena3``'s cap on its motors' limits)."""
 
-PAPER_ANGLE_LIMIT_RAD = 1.5
+PAPER_ANGLE_LIMIT_RAD = _surena3.PAPER_ANGLE_LIMIT_RAD
 """The paper's hip limit, in [rad]: the largest lean of the upper body, whatever its direction (a disc)."""
 
-_FLYWHEEL_AXES = (("hip_roll", "waist_roll"), ("hip_pitch", "waist_pitch"))
-"""Per world axis (x: roll, y: pitch): the stance-leg hip joint and the waist joint tilting the upper body."""
+
+def _actuator_limit(model: mujoco.MjModel, joint: str) -> float | None:
+    """Torque limit of the motor driving ``joint``, in [N m] (``None`` if it has none)."""
+    j = model.joint(joint).id
+    for a in range(model.nu):
+        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[a, 0] == j:
+            return float(model.actuator_ctrlrange[a][1] * model.actuator_gear[a][0])
+    return None
 
 
 def flywheel_limits(
     model: mujoco.MjModel,
     stance_sides: tuple[str, ...] = SIDES,
-    torque_cap_Nm: float = PAPER_TORQUE_LIMIT_NM,
-    angle_cap_rad: float = PAPER_ANGLE_LIMIT_RAD,
+    torque_cap_Nm: float | None = None,
+    angle_cap_rad: float | None = None,
+    robot: RobotDescription | None = None,
 ) -> FlywheelLimits:
     """Flywheel limits per world axis, derived from the robot's joint ranges and torque limits.
 
@@ -368,48 +400,68 @@ def flywheel_limits(
     y through hip pitch and waist pitch. Per axis:
 
     - torque: the smallest stance-hip motor limit about that axis (the hip carries the whole upper body),
-      capped at ``torque_cap_Nm`` (the paper's 190 N m); a **box** (roll and pitch motors are independent);
-    - angle: the range left from keyframe ``stand`` to the nearer joint limit, hip plus waist, for the
-      tighter stance leg, capped at ``angle_cap_rad`` (the paper's 1.5 rad); a **disc** (the paper's limit is
-      the lean of one rigid upper body, which cannot lean the full angle in pitch and in roll at once).
+      capped at ``torque_cap_Nm`` (default: the robot's cap, ``surena3``: the paper's 190 N m); a **box**
+      (roll and pitch motors are independent);
+    - angle: the range left from the standing keyframe to the nearer joint limit, hip plus waist, for the
+      tighter stance leg, capped at ``angle_cap_rad`` (default the robot's, the paper's 1.5 rad); a **disc**
+      (the paper's limit is the lean of one rigid upper body, which cannot lean the full angle in pitch and
+      in roll at once).
 
     Args:
-        model: the robot model (joints ``{side}_hip_roll`` ... and keyframe ``stand``).
+        model: the robot model (the description's hip and waist joints and standing keyframe).
         stance_sides: the legs that carry the robot.
-        torque_cap_Nm: the cap on the torque limits, in [N m].
-        angle_cap_rad: the cap on the angle limits, in [rad].
+        torque_cap_Nm: the cap on the torque limits, in [N m] (``None``: the robot's).
+        angle_cap_rad: the cap on the angle limits, in [rad] (``None``: the robot's).
+        robot: the description (default surena3).
 
     """
-    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, STAND_KEY)
+    robot = _S3 if robot is None else robot
+    if torque_cap_Nm is None:
+        torque_cap_Nm = robot.flywheel_torque_cap_Nm
+    if angle_cap_rad is None:
+        angle_cap_rad = robot.flywheel_angle_cap_rad
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, robot.stand_key)
     qpos0 = model.key_qpos[key] if key >= 0 else model.qpos0
     torque, angle = [], []
-    for hip, waist in _FLYWHEEL_AXES:
-        taus, ranges = [torque_cap_Nm], []
-        w = model.joint(waist)
-        lo, hi = w.range
-        q = qpos0[w.qposadr[0]]
-        waist_range = min(hi - q, q - lo)
+    for axis in ("roll", "pitch"):
+        taus = [] if torque_cap_Nm is None else [torque_cap_Nm]
+        ranges = []
+        waist_name = robot.waist_roll if axis == "roll" else robot.waist_pitch
+        waist_range = 0.0
+        if waist_name:
+            w = model.joint(waist_name)
+            lo, hi = w.range
+            q = qpos0[w.qposadr[0]]
+            waist_range = min(hi - q, q - lo)
         for side in stance_sides:
-            j = model.joint(f"{side}_{hip}")
-            act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{side}_{hip}")
-            if act >= 0:
-                taus.append(float(model.actuator_ctrlrange[act][1] * model.actuator_gear[act][0]))
+            leg = robot.leg(side)
+            j = model.joint(leg.hip_roll if axis == "roll" else leg.hip_pitch)
+            tau = _actuator_limit(model, j.name)
+            if tau is not None:
+                taus.append(tau)
             lo, hi = j.range
             q = qpos0[j.qposadr[0]]
             ranges.append(min(hi - q, q - lo) + waist_range)
-        torque.append(float(min(taus)))
+        torque.append(float(min(taus)) if taus else 0.0)
         angle.append(float(min(angle_cap_rad, *ranges)))
     return FlywheelLimits(torque_Nm=(torque[0], torque[1]), angle_rad=(angle[0], angle[1]))
 
 
-def robot_params(model_or_scene: object | None = None, torque_limit_Nm: float = 190.0) -> RobotParams:
+def robot_params(
+    model_or_scene: object | None = None,
+    torque_limit_Nm: float | None = None,
+    robot: RobotDescription | None = None,
+) -> RobotParams:
     """Reduced-model parameters measured from a robot model or a :class:`~surena_sim.scene.Scene`.
 
     Args:
-        model_or_scene: a ``mujoco.MjModel`` of the robot (measured in keyframe ``stand``: CoM height above
-            the soles); a Scene (measured at its initial state: CoM height above the stance support, e.g.
-            0.76 m on one leg with the other lifted); or ``None`` for the bundled model.
-        torque_limit_Nm: flywheel torque limit, in [N m] (the paper's 190 by default).
+        model_or_scene: a ``mujoco.MjModel`` of the robot (measured in its standing keyframe: CoM height
+            above the soles); a Scene (measured at its initial state: CoM height above the stance support,
+            e.g. 0.76 m on one leg with the other lifted; its robot is the scene's); or ``None`` for the
+            robot's own model.
+        torque_limit_Nm: cap on the flywheel torque, in [N m] (``None``: the robot's cap, the paper's 190
+            for surena3; a robot without a cap: its hip motors' limits).
+        robot: the description (default: the scene's, else surena3).
 
     Returns:
         RobotParams with mass, CoM height, flywheel inertia = trunk + arms about the whole-body CoM (world x,
@@ -417,45 +469,56 @@ def robot_params(model_or_scene: object | None = None, torque_limit_Nm: float = 
 
     """
     scene = model_or_scene if hasattr(model_or_scene, "robot_model") else None
+    if robot is None:
+        robot = getattr(scene, "robot", None) or _S3
     model = (
-        load_mujoco_model()
+        load_mujoco_model(robot=robot)
         if model_or_scene is None
         else getattr(model_or_scene, "robot_model", model_or_scene)
     )
     if not isinstance(model, mujoco.MjModel):
         raise ModelError(f"robot_params needs an MjModel or a Scene, got {type(model_or_scene).__name__}")
-    facts = model_facts(model)
+    facts = model_facts(model, robot)
     com_height = facts.com_height_m
     total = facts.inertia.total_kgm2
     if scene is not None:
         data = scene.make_data()
         com_height = float(data.subtree_com[scene.root_body_id][2] - scene.support_height_m)
-        total = upper_body_inertia(scene.model, data).total_kgm2
+        total = upper_body_inertia(scene.model, data, robot).total_kgm2
         model = scene.model
     g = float(np.linalg.norm(model.opt.gravity)) or GRAVITY_MPS2
     stance = scene.stance_sides if scene is not None else SIDES
-    limits = flywheel_limits(getattr(scene, "robot_model", model), stance, torque_cap_Nm=torque_limit_Nm)
+    cap = robot.flywheel_torque_cap_Nm if torque_limit_Nm is None else torque_limit_Nm
+    limits = flywheel_limits(getattr(scene, "robot_model", model), stance, torque_cap_Nm=cap, robot=robot)
     return RobotParams(
         mass_kg=facts.mass_kg,
         com_height_m=com_height,
         flywheel_inertia_kgm2=(float(total[0]), float(total[1])),
-        torque_limit_Nm=float(torque_limit_Nm),
+        torque_limit_Nm=float(cap if cap is not None else max(limits.torque_Nm)),
         foot_length_m=facts.foot_length_m,
         foot_width_m=facts.foot_width_m,
         gravity_mps2=g,
+        flywheel_angle_limit_rad=float(robot.flywheel_angle_cap_rad),
         flywheel_limits=limits,
     )
 
 
-def parameter_table(model: mujoco.MjModel | None = None) -> list[tuple[str, str, str]]:
+def parameter_table(
+    model: mujoco.MjModel | None = None, robot: RobotDescription | None = None
+) -> list[tuple[str, str, str]]:
     """Rows ``(quantity, value, note)`` describing the robot model as built (for ``surena-sim model``)."""
-    model = load_mujoco_model() if model is None else model
-    facts = model_facts(model)
+    robot = _S3 if robot is None else robot
+    model = load_mujoco_model(robot=robot) if model is None else model
+    facts = model_facts(model, robot)
     ine = facts.inertia
     rows: list[tuple[str, str, str]] = [
         ("mass", f"{facts.mass_kg:.2f} kg", "sum of the bodies' `<inertial>` masses"),
-        ("CoM height", f"{facts.com_height_m:.4f} m", "above the soles, keyframe `stand`"),
-        ("standing height", f"{facts.standing_height_m:.3f} m", "top of the head, keyframe `stand`"),
+        ("CoM height", f"{facts.com_height_m:.4f} m", f"above the soles, keyframe `{robot.stand_key}`"),
+        (
+            "standing height",
+            f"{facts.standing_height_m:.3f} m",
+            f"top of the head, keyframe `{robot.stand_key}`",
+        ),
         (
             "foot (sole box)",
             f"{facts.foot_length_m:.3f} x {facts.foot_width_m:.3f} m",
@@ -464,19 +527,20 @@ def parameter_table(model: mujoco.MjModel | None = None) -> list[tuple[str, str,
         (
             "trunk inertia",
             f"{ine.trunk_kgm2[0]:.2f} / {ine.trunk_kgm2[1]:.2f} kg m^2",
-            f"x / y about the whole-body CoM, world axes, `stand`; "
+            f"x / y about the whole-body CoM, world axes, `{robot.stand_key}`; "
             f"above the waist, {ine.trunk_mass_kg:.1f} kg",
         ),
         (
             "arms inertia",
             f"{ine.arms_kgm2[0]:.2f} / {ine.arms_kgm2[1]:.2f} kg m^2",
-            f"x / y about the whole-body CoM, world axes, `stand`; both arms, {ine.arms_mass_kg:.1f} kg",
+            f"x / y about the whole-body CoM, world axes, `{robot.stand_key}`; "
+            f"both arms, {ine.arms_mass_kg:.1f} kg",
         ),
         ("timestep", f"{facts.timestep_s * 1e3:g} ms", f"integrator {_integrator_name(model)}"),
         (
             "contact",
             f"cone {_cone_name(model)}, impratio {model.opt.impratio:g}",
-            f"margin 0; sole solref {model.geom_solref[model.geom(sole_geom('left')).id][0]:g} s "
+            f"margin 0; sole solref {model.geom_solref[model.geom(robot.leg('left').sole_geom).id][0]:g} s "
             f"(>= 2 timesteps)",
         ),
     ]
@@ -484,14 +548,13 @@ def parameter_table(model: mujoco.MjModel | None = None) -> list[tuple[str, str,
         if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
             continue
         name = model.joint(j).name
-        act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-        tau = model.actuator_ctrlrange[act][1] if act >= 0 else float("nan")
+        tau = _actuator_limit(model, name)
         lo, hi = model.jnt_range[j]
         dof = model.jnt_dofadr[j]
         rows.append(
             (
                 f"joint `{name}`",
-                f"{tau:g} N m",
+                f"{float('nan') if tau is None else tau:g} N m",
                 f"range [{lo:+.2f}, {hi:+.2f}] rad, armature {model.dof_armature[dof]:g} kg m^2, "
                 f"damping {model.dof_damping[dof]:g} N m s",
             )

@@ -45,6 +45,50 @@ class TerrainSpec:
 
 
 @dataclass(frozen=True)
+class RobotSpec:
+    """``[robot]``: which robot, and role overrides for a model whose roles are found from it.
+
+    Attributes:
+        name: a registered robot (``surena3``, the default; more through the ``surena_sim.robots`` entry
+            points), a ``robot_descriptions`` module name (``g1_mj_description``) or an MJCF path.
+        path: an MJCF file (instead of ``name``); a relative path is taken from the working folder, else
+            from the scenario file's folder.
+        left_foot, right_foot, torso: body names overriding the roles found from the model.
+        keyframe: the standing keyframe to use (else ``stand``, else one is computed).
+        scale_push: multiply every push force by the robot's mass over ``surena3``'s (98 kg), so that a
+            scenario written for ``surena3`` gives the same impulse per kg; ``push_scale`` holds the factor.
+        push_scale: the factor applied to the pushes (1 unless ``scale_push``).
+
+    """
+
+    name: str = "surena3"
+    path: str | None = None
+    left_foot: str | None = None
+    right_foot: str | None = None
+    torso: str | None = None
+    keyframe: str | None = None
+    scale_push: bool = False
+    push_scale: float = 1.0
+
+    @property
+    def ref(self) -> str:
+        """What :func:`~surena_sim.robots.registry.resolve_robot` is given: the path, else the name."""
+        return self.path if self.path is not None else self.name
+
+    @property
+    def overrides(self) -> tuple[tuple[str, str], ...]:
+        """The role overrides given, as ``(role, value)`` pairs."""
+        return tuple(
+            (k, v)
+            for k in ROBOT_ROLE_KEYS
+            if (v := getattr(self, k)) is not None  # type: ignore[misc]
+        )
+
+
+ROBOT_ROLE_KEYS = ("left_foot", "right_foot", "torso", "keyframe")
+
+
+@dataclass(frozen=True)
 class StanceSpec:
     """``[stance]``: ``support`` one of SUPPORTS (``both`` only on the floor)."""
 
@@ -239,6 +283,7 @@ class Scenario:
     estimator: EstimatorSpec = field(default_factory=EstimatorSpec)
     sensors: SensorSpec = field(default_factory=SensorSpec)
     mismatch: MismatchSpec = field(default_factory=MismatchSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
 
     @property
     def force_noise_N(self) -> float:
@@ -379,7 +424,9 @@ _TOP_KEYS = (
     "estimator",
     "sensors",
     "mismatch",
+    "robot",
 )
+_ROBOT_KEYS = ("name", "path", *ROBOT_ROLE_KEYS, "scale_push")
 _ESTIMATOR_KEYS = ("name",)
 _SENSOR_KEYS = ("gyro_noise", "gyro_bias", "accel_noise", "encoder_resolution", "force_noise", "torque_noise")
 _MISMATCH_KEYS = ("mass_scale", "inertia_scale", "com_offset", "friction")
@@ -447,6 +494,8 @@ def scenario_from_dict(
             f"terrain {terrain.kind!r} cannot host support {support!r} (valid there: {', '.join(hosts)})",
         )
 
+    robot_spec, robot_bodies, push_scale = _robot_section(chk, top.get("robot", {}), source)
+
     raw_pushes = top.get("push", [])
     if isinstance(raw_pushes, Mapping):
         raw_pushes = [raw_pushes]
@@ -457,16 +506,19 @@ def scenario_from_dict(
         key = f"push[{i}]"
         p = chk.table(rp, key, _PUSH_KEYS, required=_PUSH_REQUIRED)
         body = chk.string(p.get("body", "com"), f"{key}.body")
-        if body not in PUSH_ROLES and body not in robot_body_names():
+        if body not in PUSH_ROLES and body not in robot_bodies:
             raise chk.fail(
                 f"{key}.body",
                 f"unknown body {_short_repr(body)} (valid: {', '.join(PUSH_ROLES)} or a body of the robot"
-                f" model: {_brief(', '.join(robot_body_names()), 60)})",
+                f" model: {_brief(', '.join(robot_bodies), 60)})",
             )
+        force = chk.vector(p["force"], f"{key}.force", 3)
+        if push_scale != 1.0:
+            force = tuple(push_scale * f for f in force)
         push = Push(
             start=chk.number(p["start"], f"{key}.start", ge=0.0),
             duration=chk.number(p["duration"], f"{key}.duration", gt=0.0),
-            force=chk.vector(p["force"], f"{key}.force", 3),  # type: ignore[arg-type]
+            force=force,  # type: ignore[arg-type]
             body=body,
             point=chk.vector(p.get("point", [0.0, 0.0, 0.0]), f"{key}.point", 3),  # type: ignore[arg-type]
         )
@@ -580,16 +632,53 @@ def scenario_from_dict(
         estimator=estimator,
         sensors=sensors,
         mismatch=mismatch,
+        robot=robot_spec,
     )
 
 
-@functools.lru_cache(maxsize=1)
-def robot_body_names() -> tuple[str, ...]:
-    """Body names of the robot model (valid ``push[].body`` values besides PUSH_ROLES)."""
-    from surena_sim import robot as rb
+def _robot_section(chk: _Checker, raw: Any, source: Path | None) -> tuple[RobotSpec, tuple[str, ...], float]:
+    """Validate ``[robot]``; resolve the robot (so a bad robot fails at load); its body names; push scale."""
+    from surena_sim.errors import ModelError
 
-    model = rb.load_mujoco_model()
+    r = chk.table(raw, "robot", _ROBOT_KEYS)
+    name = chk.string(r.get("name", RobotSpec.name), "robot.name")
+    path = r.get("path")
+    if path is not None:
+        path = chk.string(path, "robot.path")
+        if "name" in r:
+            raise chk.fail("robot", "give name or path, not both", related=("robot.name", "robot.path"))
+        candidate = Path(path).expanduser()
+        if not candidate.is_absolute() and not candidate.exists() and source is not None:
+            candidate = source.parent / candidate
+        path = str(candidate)
+    roles = {k: chk.string(r[k], f"robot.{k}") for k in ROBOT_ROLE_KEYS if k in r}
+    scale_push = chk.boolean(r.get("scale_push", False), "robot.scale_push")
+    spec = RobotSpec(name=name, path=path, scale_push=scale_push, **roles)
+    key = "robot.path" if path is not None else "robot.name"
+    try:
+        bodies = robot_body_names(spec.ref, spec.overrides)
+        scale = robot_mass_kg(spec.ref, spec.overrides) / robot_mass_kg() if scale_push else 1.0
+    except ModelError as exc:
+        raise chk.fail(key, str(exc), related=tuple(f"robot.{k}" for k in roles)) from None
+    return dataclasses.replace(spec, push_scale=scale), bodies, scale
+
+
+@functools.lru_cache(maxsize=8)
+def robot_body_names(ref: str = "surena3", overrides: tuple[tuple[str, str], ...] = ()) -> tuple[str, ...]:
+    """Body names of a robot model (valid ``push[].body`` values besides PUSH_ROLES); default surena3."""
+    from surena_sim.robots import resolve_robot
+
+    model = resolve_robot(ref, overrides).mujoco_model()
     return tuple(model.body(i).name for i in range(1, model.nbody))
+
+
+@functools.lru_cache(maxsize=8)
+def robot_mass_kg(ref: str = "surena3", overrides: tuple[tuple[str, str], ...] = ()) -> float:
+    """Total mass of a robot model, in [kg] (``[robot] scale_push`` divides by surena3's)."""
+    from surena_sim.robots import resolve_robot
+
+    robot = resolve_robot(ref, overrides)
+    return float(robot.mujoco_model().body_subtreemass[robot.mujoco_model().body(robot.root_body).id])
 
 
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
@@ -614,6 +703,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "estimator": {"name": scenario.estimator.name},
         "sensors": dataclasses.asdict(scenario.sensors),
         "mismatch": _mismatch_to_dict(scenario.mismatch),
+        "robot": _robot_to_dict(scenario.robot),
         "video": {
             "width": scenario.video.width,
             "height": scenario.video.height,
@@ -629,6 +719,13 @@ def _push_to_dict(push: Push) -> dict[str, Any]:
     if push.body != "com" or any(push.point):
         out["body"] = push.body
         out["point"] = list(push.point)
+    return out
+
+
+def _robot_to_dict(robot: RobotSpec) -> dict[str, Any]:
+    # the pushes are written as applied (already scaled): scale_push is not written again
+    out: dict[str, Any] = {"path": robot.path} if robot.path is not None else {"name": robot.name}
+    out.update(dict(robot.overrides))
     return out
 
 

@@ -1,13 +1,16 @@
 """Scenes: the robot, a terrain and a stance, composed in memory with MjSpec (no files written).
 
-``build_scene(terrain, support)`` loads ``models/surena3.xml`` and ``models/terrain/<terrain>.xml``, attaches
+``build_scene(terrain, support, robot=...)`` loads the robot's MJCF (a
+:class:`~surena_sim.robots.description.RobotDescription`, default ``surena3``) and
+``models/terrain/<terrain>.xml``, attaches
 the terrain to the robot's world (terrain names get the prefix ``terrain/``), sets the friction and the
 timestep, and computes the initial state:
 
-- ``both`` (floor only): keyframe ``stand``, both soles flat on the floor.
+- ``both`` (floor only): the robot's standing keyframe, both soles flat on the floor.
 - ``left`` / ``right``: the other leg lifted (hip and knee bent, foot kept flat) so its sole is
   ``SWING_CLEARANCE_M`` above the stance sole (a little less, ~0.118 m, after the lean); both legs leaned
-  (hip roll / ankle roll, hip pitch / ankle pitch, pelvis upright, soles flat) until the whole-body CoM is
+  (hip roll / ankle roll, hip pitch / ankle pitch, pelvis upright, soles flat; signs from the joint axes)
+  until the whole-body CoM is
   above the stance sole centre; then the robot is translated so the stance sole centre sits above the
   support: on the floor where it was in ``stand``, on the lumber above the beam's centre line, on the rock
   above its apex.
@@ -25,9 +28,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from surena_sim import robot as rb
 from surena_sim.errors import ModelError
-from surena_sim.paths import robot_xml, terrain_xml
+from surena_sim.paths import terrain_xml
+from surena_sim.robots.description import SIDES, RobotDescription
 from surena_sim.support import SupportPolygon
 
 log = logging.getLogger(__name__)
@@ -48,7 +51,7 @@ class Scene:
 
     Attributes:
         model: the compiled robot + terrain model.
-        robot_model: the robot alone (compiled from ``models/surena3.xml``), for parameters in ``stand``.
+        robot_model: the robot alone (compiled from its MJCF), for parameters in the standing keyframe.
         initial_qpos: initial generalized positions, shape ``(nq,)``.
         initial_qvel: initial generalized velocities (zero), shape ``(nv,)``.
         initial_ctrl: joint torques of the initial static equilibrium, shape ``(nu,)`` in [N m].
@@ -65,6 +68,7 @@ class Scene:
         ankle_force_adr, ankle_torque_adr: per side, index of the 3 values of the ankle force / torque
             sensor in ``data.sensordata``.
         root_body_id, torso_body_id: pelvis and torso bodies.
+        robot: the robot description (roles and MJCF).
 
     """
 
@@ -90,6 +94,7 @@ class Scene:
     ankle_torque_adr: dict[str, int] = field(default_factory=dict)
     root_body_id: int = 1
     torso_body_id: int = -1
+    robot: RobotDescription | None = None
 
     @property
     def support_geom_type(self) -> int:
@@ -118,7 +123,13 @@ def valid_supports(terrain: str) -> tuple[str, ...]:
     return TERRAINS[terrain][0]
 
 
-def build_scene(terrain: str, support: str, friction: float = 1.0, timestep: float = 0.001) -> Scene:
+def build_scene(
+    terrain: str,
+    support: str,
+    friction: float = 1.0,
+    timestep: float = 0.001,
+    robot: RobotDescription | None = None,
+) -> Scene:
     """Compose robot + terrain + stance in memory.
 
     Args:
@@ -126,6 +137,7 @@ def build_scene(terrain: str, support: str, friction: float = 1.0, timestep: flo
         support: ``"both"`` (floor only), ``"left"`` or ``"right"``.
         friction: sliding friction coefficient of the soles and the terrain (> 0).
         timestep: simulation timestep, in [s] (> 0, at most 0.002).
+        robot: the robot (default ``surena3``).
 
     Returns:
         The compiled Scene with its initial state.
@@ -139,17 +151,21 @@ def build_scene(terrain: str, support: str, friction: float = 1.0, timestep: flo
     if not 0.0 < timestep <= 0.002:
         raise ModelError(f"timestep must be in (0, 0.002] s, got {timestep}")
 
-    robot_path, terrain_path = robot_xml(), terrain_xml(terrain)
-    for p in (robot_path, terrain_path):
+    if robot is None:
+        from surena_sim.robot import default_robot
+
+        robot = default_robot()
+    terrain_path = terrain_xml(terrain)
+    for p in (robot.mjcf_path, terrain_path):
         if not p.is_file():
             raise ModelError(f"model file not found: {p}")
-    spec = mujoco.MjSpec.from_file(str(robot_path))
+    spec = robot.mujoco_spec()
     robot_model = spec.compile()
     terrain_spec = mujoco.MjSpec.from_file(str(terrain_path))
     spec.attach(terrain_spec, frame=spec.worldbody.add_frame(), prefix=TERRAIN_PREFIX)
     spec.option.timestep = timestep
-    for side in rb.SIDES:
-        spec.geom(rb.sole_geom(side)).friction[0] = friction
+    for side in SIDES:
+        spec.geom(robot.leg(side).sole_geom).friction[0] = friction
     for g in spec.geoms:
         if g.name.startswith(TERRAIN_PREFIX):
             g.friction[0] = friction
@@ -159,12 +175,12 @@ def build_scene(terrain: str, support: str, friction: float = 1.0, timestep: flo
         raise ModelError(f"scene {terrain}/{support} does not compile: {exc}") from exc
 
     stance = ("left", "right") if support == "both" else (support,)
-    swing = tuple(s for s in rb.SIDES if s not in stance)
+    swing = tuple(s for s in SIDES if s not in stance)
     support_geom_id = model.geom(TERRAIN_PREFIX + TERRAINS[terrain][1]).id
     support_height = _support_top(model, support_geom_id)
 
-    ids = _ids(model)
-    qpos = _stance_qpos(model, stance, swing, support_height, support_geom_id)
+    ids = _ids(model, robot)
+    qpos = _stance_qpos(model, robot, stance, swing, support_height, support_geom_id)
     qpos, ctrl = _settle_contact(model, qpos)
 
     scene = Scene(
@@ -180,13 +196,14 @@ def build_scene(terrain: str, support: str, friction: float = 1.0, timestep: flo
         friction=float(friction),
         support_height_m=support_height,
         support_geom_id=support_geom_id,
+        robot=robot,
         **ids,
     )
     _check_initial_contacts(scene)
     return scene
 
 
-def _ids(model: mujoco.MjModel) -> dict:
+def _ids(model: mujoco.MjModel, robot: RobotDescription) -> dict:
     terrain_geoms = tuple(g for g in range(model.ngeom) if model.geom(g).name.startswith(TERRAIN_PREFIX))
     robot_geoms = tuple(g for g in range(model.ngeom) if model.geom_bodyid[g] != 0)
 
@@ -196,14 +213,14 @@ def _ids(model: mujoco.MjModel) -> dict:
     return dict(
         terrain_geom_ids=terrain_geoms,
         robot_geom_ids=robot_geoms,
-        sole_geom_ids={s: model.geom(rb.sole_geom(s)).id for s in rb.SIDES},
-        foot_body_ids={s: model.body(rb.foot_body(s)).id for s in rb.SIDES},
-        sole_site_ids={s: model.site(rb.sole_site(s)).id for s in rb.SIDES},
-        ankle_site_ids={s: model.site(rb.ankle_site(s)).id for s in rb.SIDES},
-        ankle_force_adr={s: sensor_adr(rb.ankle_force_sensor(s)) for s in rb.SIDES},
-        ankle_torque_adr={s: sensor_adr(rb.ankle_torque_sensor(s)) for s in rb.SIDES},
-        root_body_id=model.body(rb.ROOT_BODY).id,
-        torso_body_id=model.body(rb.TORSO_BODY).id,
+        sole_geom_ids={s: model.geom(robot.leg(s).sole_geom).id for s in SIDES},
+        foot_body_ids={s: model.body(robot.leg(s).foot_body).id for s in SIDES},
+        sole_site_ids={s: model.site(robot.leg(s).sole_site).id for s in SIDES},
+        ankle_site_ids={s: model.site(robot.leg(s).ankle_site).id for s in SIDES},
+        ankle_force_adr={s: sensor_adr(robot.leg(s).ankle_force_sensor) for s in SIDES},
+        ankle_torque_adr={s: sensor_adr(robot.leg(s).ankle_torque_sensor) for s in SIDES},
+        root_body_id=model.body(robot.root_body).id,
+        torso_body_id=model.body(robot.torso_body).id,
     )
 
 
@@ -226,6 +243,7 @@ def _jadr(model: mujoco.MjModel, name: str) -> int:
 
 def _stance_qpos(
     model: mujoco.MjModel,
+    robot: RobotDescription,
     stance: tuple[str, ...],
     swing: tuple[str, ...],
     support_height: float,
@@ -233,7 +251,7 @@ def _stance_qpos(
 ) -> np.ndarray:
     """Compute the initial configuration, stance sole(s) touching the support top (no penetration yet)."""
     data = mujoco.MjData(model)
-    key = model.key(rb.STAND_KEY).id
+    key = model.key(robot.stand_key).id
     qpos = model.key_qpos[key].copy()
 
     def kin(q: np.ndarray) -> None:
@@ -245,22 +263,34 @@ def _stance_qpos(
         (st,), (sw,) = stance, swing
         stand_sole = None
         kin(qpos)
-        stand_sole = data.site(rb.sole_site(st)).xpos.copy()
-        qpos = _lift_swing_leg(model, data, qpos, st, sw)
+        stand_sole = data.site(robot.leg(st).sole_site).xpos.copy()
+        qpos = _lift_swing_leg(model, robot, data, qpos, st, sw)
 
         # Lean both legs (pelvis upright, soles flat) until the CoM is above the stance sole centre.
+        # per leg (hip roll, ankle roll, hip pitch, ankle pitch): qpos address and the sign of its axis along
+        # world x (roll) / y (pitch) in the keyframe, so a positive lean turns the same way on any robot
+        kin(qpos)
+        lean_joints = []
+        for side in SIDES:
+            leg = robot.leg(side)
+            for name, axis, sign in (
+                (leg.hip_roll, 0, 1.0),
+                (leg.ankle_roll, 0, -1.0),
+                (leg.hip_pitch, 1, 1.0),
+                (leg.ankle_pitch, 1, -1.0),
+            ):
+                if name:
+                    lean_joints.append((_jadr(model, name), axis, sign * _axis_sign(model, data, name, axis)))
+
         def lean(q: np.ndarray, roll: float, pitch: float) -> np.ndarray:
             q = q.copy()
-            for side in rb.SIDES:
-                q[_jadr(model, f"{side}_hip_roll")] += roll
-                q[_jadr(model, f"{side}_ankle_roll")] -= roll
-                q[_jadr(model, f"{side}_hip_pitch")] += pitch
-                q[_jadr(model, f"{side}_ankle_pitch")] -= pitch
+            for adr, axis, sign in lean_joints:
+                q[adr] += sign * (roll if axis == 0 else pitch)
             return q
 
         def com_error(q: np.ndarray) -> np.ndarray:
             kin(q)
-            return data.subtree_com[1][:2] - data.site(rb.sole_site(st)).xpos[:2]
+            return data.subtree_com[1][:2] - data.site(robot.leg(st).sole_site).xpos[:2]
 
         x = np.zeros(2)
         for _ in range(20):
@@ -284,30 +314,47 @@ def _stance_qpos(
             target_xy = model.geom_pos[support_geom][:2].copy()
     else:
         kin(qpos)
-        target_xy = np.mean([data.site(rb.sole_site(s)).xpos[:2] for s in stance], axis=0)
+        target_xy = np.mean([data.site(robot.leg(s).sole_site).xpos[:2] for s in stance], axis=0)
 
     kin(qpos)
-    sole = np.mean([data.site(rb.sole_site(s)).xpos for s in stance], axis=0)
+    sole = np.mean([data.site(robot.leg(s).sole_site).xpos for s in stance], axis=0)
     qpos[0:2] += target_xy - sole[:2]
     qpos[2] += support_height - sole[2]
     return qpos
 
 
+def _axis_sign(model: mujoco.MjModel, data: mujoco.MjData, joint: str, axis: int) -> float:
+    """Sign (+1 / -1) of a hinge's axis along world axis ``axis`` at ``data`` (kinematics computed)."""
+    return 1.0 if data.xaxis[model.joint(joint).id][axis] >= 0.0 else -1.0
+
+
 def _lift_swing_leg(
-    model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, st: str, sw: str
+    model: mujoco.MjModel, robot: RobotDescription, data: mujoco.MjData, qpos: np.ndarray, st: str, sw: str
 ) -> np.ndarray:
     """Bend the swing leg's hip, knee and ankle (foot kept flat) until its sole clears the stance sole."""
-    hip, knee, ankle = (_jadr(model, f"{sw}_{j}") for j in ("hip_pitch", "knee", "ankle_pitch"))
+    leg = robot.leg(sw)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    # in the world: the knee turns +2e about +y (the shank back), hip and ankle -e each (the thigh forward,
+    # the foot flat); in joint angles, divided by the sign of each axis along world y
+    hip_s, knee_s, ankle_s = (
+        _axis_sign(model, data, j, 1) for j in (leg.hip_pitch, leg.knee, leg.ankle_pitch)
+    )
+    hip, knee, ankle = (_jadr(model, j) for j in (leg.hip_pitch, leg.knee, leg.ankle_pitch))
     base = qpos.copy()
+    sole_sw, sole_st = robot.leg(sw).sole_site, robot.leg(st).sole_site
+
+    def bent(extra: float) -> np.ndarray:
+        q = base.copy()
+        q[hip] -= hip_s * extra
+        q[knee] += knee_s * 2.0 * extra
+        q[ankle] -= ankle_s * extra
+        return q
 
     def rise(extra: float) -> float:
-        q = base.copy()
-        q[hip] -= extra
-        q[knee] += 2.0 * extra
-        q[ankle] -= extra
-        data.qpos[:] = q
+        data.qpos[:] = bent(extra)
         mujoco.mj_kinematics(model, data)
-        return float(data.site(rb.sole_site(sw)).xpos[2] - data.site(rb.sole_site(st)).xpos[2])
+        return float(data.site(sole_sw).xpos[2] - data.site(sole_st).xpos[2])
 
     lo, hi = 0.0, 1.0
     if rise(hi) < SWING_CLEARANCE_M:
@@ -315,11 +362,7 @@ def _lift_swing_leg(
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if rise(mid) < SWING_CLEARANCE_M else (lo, mid)
-    q = base.copy()
-    q[hip] -= hi
-    q[knee] += 2.0 * hi
-    q[ankle] -= hi
-    return q
+    return bent(hi)
 
 
 def _settle_contact(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -380,9 +423,11 @@ def _check_initial_contacts(scene: Scene) -> None:
         raise ModelError(f"initial state of {scene.terrain}/{scene.support}: {names} not in contact")
 
 
-def nominal_support_polygon(terrain: str, support: str) -> SupportPolygon:
+def nominal_support_polygon(
+    terrain: str, support: str, robot: RobotDescription | None = None
+) -> SupportPolygon:
     """Support polygon of a scene's initial state: builds the scene, ``mj_forward``, contact geometry."""
     from surena_sim.contacts import SupportTracker
 
-    scene = build_scene(terrain, support)
+    scene = build_scene(terrain, support, robot=robot)
     return SupportTracker(scene).support_polygon(scene.make_data())

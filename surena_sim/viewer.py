@@ -494,7 +494,9 @@ class ViewerSession:
         from surena_sim.output.video import FOOT_ALPHA, foot_geom_ids
 
         model = self.plant.model
-        for g in foot_geom_ids(model, mujoco):  # see the CoP and CP markers under the sole (visual only)
+        for g in foot_geom_ids(
+            model, mujoco, getattr(self.plant.scene, "robot", None)
+        ):  # see the CoP and CP markers under the sole (visual only)
             model.geom_rgba[g, 3] = min(float(model.geom_rgba[g, 3]), FOOT_ALPHA)
         self._view_data = mujoco.MjData(model)
         self.plant.scene.reset_data(self._view_data)

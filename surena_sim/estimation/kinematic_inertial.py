@@ -102,7 +102,8 @@ class KinematicInertialEstimator:
         self.data = mujoco.MjData(model)
         self._gravity = model.opt.gravity.copy()
         self._g = float(np.linalg.norm(self._gravity))
-        imu = model.site(rb.IMU_SITE)
+        robot = scene.robot if scene.robot is not None else rb.default_robot()
+        imu = model.site(robot.imu_site)
         self._imu_body = int(imu.bodyid[0])
         if self._imu_body != scene.root_body_id:
             raise ValueError("the IMU site must be on the root (pelvis) body")

@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from surena_sim import robot as rb
+from surena_sim.robots.description import SIDES
 from surena_sim.scene import Scene
 
 
@@ -93,13 +94,12 @@ class SensorModel:
         self.force_noise = float(force_noise)
         self.torque_noise = float(torque_noise)
         self.seed = int(seed)
-        self._gyro_adr = int(model.sensor_adr[model.sensor(rb.IMU_GYRO_SENSOR).id])
-        self._accel_adr = int(model.sensor_adr[model.sensor(rb.IMU_ACCEL_SENSOR).id])
-        self._force_idx = np.array(
-            [scene.ankle_force_adr[s] + i for s in rb.SIDES for i in range(3)], dtype=int
-        )
+        robot = scene.robot if scene.robot is not None else rb.default_robot()
+        self._gyro_adr = int(model.sensor_adr[model.sensor(robot.imu_gyro_sensor).id])
+        self._accel_adr = int(model.sensor_adr[model.sensor(robot.imu_accel_sensor).id])
+        self._force_idx = np.array([scene.ankle_force_adr[s] + i for s in SIDES for i in range(3)], dtype=int)
         self._torque_idx = np.array(
-            [scene.ankle_torque_adr[s] + i for s in rb.SIDES for i in range(3)], dtype=int
+            [scene.ankle_torque_adr[s] + i for s in SIDES for i in range(3)], dtype=int
         )
         self.reset()
 

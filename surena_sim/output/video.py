@@ -131,11 +131,15 @@ def _add_connector(
     scene.ngeom += 1
 
 
-def foot_geom_ids(model: Any, mujoco: Any) -> frozenset[int]:
-    """Ids of the geoms of the bodies ``left_foot`` and ``right_foot`` (drawn faded over the markers)."""
+def foot_geom_ids(model: Any, mujoco: Any, robot: Any = None) -> frozenset[int]:
+    """Ids of the geoms of the robot's two foot bodies (drawn faded over the markers; default surena3)."""
+    if robot is None:
+        from surena_sim.robot import default_robot
+
+        robot = default_robot()
     feet = set()
-    for side in ("left", "right"):
-        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{side}_foot")
+    for leg in robot.legs:
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, leg.foot_body)
         if body >= 0:
             feet.add(body)
     return frozenset(int(g) for g in range(model.ngeom) if int(model.geom_bodyid[g]) in feet)
@@ -268,8 +272,12 @@ def render_video(
     camera_azimuth_deg: float = 150.0,
     camera_elevation_deg: float = -20.0,
     chart: StripChart | None = None,
+    robot: Any = None,
 ) -> Path:
     """Render states to an MP4 file, written atomically.
+
+    ``robot`` (a :class:`~surena_sim.robots.description.RobotDescription`, default surena3) names the feet
+    drawn faded.
 
     Args:
         path: output ``.mp4``.
@@ -306,7 +314,7 @@ def render_video(
     chart_w = round(width * CHART_WIDTH_FRACTION) if chart is not None else 0
     view_w = width - chart_w
     charts = SidePanelRenderer(chart, chart_w, height) if chart is not None else None
-    faded_geoms = foot_geom_ids(model, mujoco)
+    faded_geoms = foot_geom_ids(model, mujoco, robot)
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.distance = camera_distance_m
@@ -369,10 +377,15 @@ def render_run_video(
     if model is None:
         model = getattr(getattr(plant, "scene", None), "model", None)
     if model is None:
+        from surena_sim.robots.selection import robot_for
         from surena_sim.scene import build_scene
 
         model = build_scene(
-            scenario.terrain.kind, scenario.stance.support, scenario.terrain.friction, scenario.sim.timestep
+            scenario.terrain.kind,
+            scenario.stance.support,
+            scenario.terrain.friction,
+            scenario.sim.timestep,
+            robot=robot_for(scenario),
         ).model
     if not recording.frames:
         _LOG.warning("no states were saved for the video (the plant gave no qpos): no video")
@@ -414,4 +427,5 @@ def render_run_video(
         fps=scenario.video.fps,
         title=title,
         chart=chart,
+        robot=getattr(getattr(plant, "scene", None), "robot", None),
     )

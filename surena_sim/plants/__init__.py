@@ -50,7 +50,8 @@ def plant_available(name: str) -> str | None:
 def robot_params_for(scenario: Scenario) -> RobotParams:
     """Reduced-model parameters of the robot a scenario runs.
 
-    Measured from ``models/surena3.xml`` (``surena_sim.robot.robot_params``). Only the ``lipm`` plant may fall
+    Measured from the scenario's robot (``[robot]``, default ``surena3``; ``surena_sim.robot.robot_params``).
+    Only the ``lipm`` plant may fall
     back to the paper's Table I values when the model cannot be loaded; that is logged as a warning. On the
     ``mujoco`` plant these are what the controllers believe: ``[mismatch]`` applied (the lipm plant
     simulates with them, so there the mismatch does not apply).
@@ -61,7 +62,8 @@ def robot_params_for(scenario: Scenario) -> RobotParams:
     """
     try:
         robot = _import("surena_sim.robot", "the robot model")
-        params = robot.robot_params()
+        selection = _import("surena_sim.robots.selection", "the robot registry")
+        params = robot.robot_params(robot=selection.robot_for(scenario))
         if scenario.sim.plant == "mujoco" and not scenario.mismatch.is_identity:
             from surena_sim.estimation.mismatch import mismatched_robot_params
 
@@ -90,7 +92,10 @@ def make_plant(scenario: Scenario, oracle: bool = False, robot: RobotParams | No
         lipm = _import("surena_sim.plants.lipm", "the lipm plant")
         scene = _import("surena_sim.scene", "the scene builder (support polygon of the stance)")
         params = robot if robot is not None else robot_params_for(scenario)
-        support = scene.nominal_support_polygon(scenario.terrain.kind, scenario.stance.support)
+        selection = _import("surena_sim.robots.selection", "the robot registry")
+        support = scene.nominal_support_polygon(
+            scenario.terrain.kind, scenario.stance.support, robot=selection.robot_for(scenario)
+        )
         return lipm.LipmPlant(scenario, params, support, 1.0 / scenario.sim.control_rate, oracle=oracle)
     if scenario.sim.plant == "mujoco":
         mujoco_plant = _import("surena_sim.plants.mujoco", "the mujoco plant")

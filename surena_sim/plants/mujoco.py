@@ -59,6 +59,8 @@ from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
 from surena_sim.plants.base import PlantSample
+from surena_sim.robots.description import SIDES
+from surena_sim.robots.selection import robot_for
 from surena_sim.scenario import Push, Scenario, active_pushes
 from surena_sim.scene import Scene, build_scene
 from surena_sim.state import RobotParams, StateEstimate
@@ -109,15 +111,21 @@ class MujocoPlant:
         self.oracle = bool(oracle)
         self.mode = mode
         sim = scenario.sim
+        self.robot_description = robot_for(scenario)
         self.scene: Scene = build_scene(
-            scenario.terrain.kind, scenario.stance.support, scenario.terrain.friction, sim.timestep
+            scenario.terrain.kind,
+            scenario.stance.support,
+            scenario.terrain.friction,
+            sim.timestep,
+            robot=self.robot_description,
         )
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
-        self.true_robot: RobotParams = rb.robot_params(self.scene)
+        self.true_robot: RobotParams = rb.robot_params(self.scene, robot=self.robot_description)
         #: the reduced-model parameters the controllers believe (``[mismatch]`` applied)
         self.robot: RobotParams = mismatched_robot_params(self.true_robot, scenario.mismatch)
-        self._pin_model = mismatched_pinocchio_model(scenario.mismatch)
+        base_pin = rb.pinocchio_model(robot=self.robot_description)
+        self._pin_model = mismatched_pinocchio_model(scenario.mismatch, base_pin, self.robot_description)
         substeps = sim.timestep * sim.control_rate
         self.substeps = max(1, round(1.0 / substeps))
         if abs(self.substeps * substeps - 1.0) > 1e-6:
@@ -147,10 +155,10 @@ class MujocoPlant:
         if self._kinematic:
             self.base_estimator = KinematicInertialEstimator(self.scene, self.control_period_s)
         self._force_idx = np.array(
-            [self.scene.ankle_force_adr[s] + i for s in rb.SIDES for i in range(3)], dtype=int
+            [self.scene.ankle_force_adr[s] + i for s in SIDES for i in range(3)], dtype=int
         )
         self._torque_idx = np.array(
-            [self.scene.ankle_torque_adr[s] + i for s in rb.SIDES for i in range(3)], dtype=int
+            [self.scene.ankle_torque_adr[s] + i for s in SIDES for i in range(3)], dtype=int
         )
         self.tracker = self.estimator.support_tracker
         self._sense_data = self.data  # the data the controllers' kinematics come from
@@ -162,7 +170,8 @@ class MujocoPlant:
         self._act_dof = np.array([m.jnt_dofadr[m.actuator_trnid[a, 0]] for a in range(m.nu)], dtype=int)
         self._gear = m.actuator_gear[:, 0].copy()
         self._act_index = self._act_dof - 6  # actuated-joint index (Pinocchio's v[6:] order) per actuator
-        self._hip_qadr = np.array([m.joint(rb.hip_pitch_joint(s)).qposadr[0] for s in rb.SIDES], dtype=int)
+        robot = self.robot_description
+        self._hip_qadr = np.array([m.joint(robot.hip_pitch_joint(s)).qposadr[0] for s in SIDES], dtype=int)
         self._terrain = np.zeros(m.ngeom, dtype=bool)
         self._terrain[list(self.scene.terrain_geom_ids)] = True
         self._allowed = np.zeros(m.ngeom, dtype=bool)
@@ -170,18 +179,18 @@ class MujocoPlant:
         self._allowed |= self._terrain
         self._terrain_set = frozenset(np.flatnonzero(self._terrain).tolist())
         self._allowed_set = frozenset(np.flatnonzero(self._allowed).tolist())
-        self._sole_geom = {s: self.scene.sole_geom_ids[s] for s in rb.SIDES}
+        self._sole_geom = {s: self.scene.sole_geom_ids[s] for s in SIDES}
         # sole bottom corners (sole geom frame) EDGE_MARGIN_M inside the edges, shape (4, 3) per side
         corner_signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
         self._inner_corners = {}
-        for s in rb.SIDES:
+        for s in SIDES:
             half = m.geom_size[self._sole_geom[s]]
             inner = np.zeros((4, 3))
             inner[:, :2] = corner_signs * (half[:2] - EDGE_MARGIN_M)
             inner[:, 2] = -half[2]
             self._inner_corners[s] = inner
-        self._foot_body = {s: self.scene.foot_body_ids[s] for s in rb.SIDES}
-        self._sole_site = {s: self.scene.sole_site_ids[s] for s in rb.SIDES}
+        self._foot_body = {s: self.scene.foot_body_ids[s] for s in SIDES}
+        self._sole_site = {s: self.scene.sole_site_ids[s] for s in SIDES}
         self._support_geom = self.scene.support_geom_id
         self._terrain_kind = self.scene.terrain
         self._wbc: WholeBodyLayer | None = None
@@ -201,7 +210,7 @@ class MujocoPlant:
         for push in scenario.pushes:
             if push.body == "com":
                 continue
-            name = {"pelvis": rb.ROOT_BODY, "torso": rb.TORSO_BODY}.get(push.body, push.body)
+            name = {"pelvis": robot.root_body, "torso": robot.torso_body}.get(push.body, push.body)
             try:
                 self._push_body[push.body] = int(m.body(name).id)
             except KeyError as exc:
@@ -226,13 +235,13 @@ class MujocoPlant:
         for j in range(1, m.njnt):
             joint_range[m.jnt_dofadr[j] - 6] = m.jnt_range[j] if m.jnt_limited[j] else (-1e3, 1e3)
         legs = np.zeros(na, dtype=bool)
-        for s in rb.SIDES:
-            for j in rb.LEG_JOINTS:
-                legs[m.joint(f"{s}_{j}").dofadr[0] - 6] = True
+        robot = self.robot_description
+        for name in robot.leg_joints:
+            legs[m.joint(name).dofadr[0] - 6] = True
         return WholeBodyLayer(
             pin_model,
-            {s: rb.sole_site(s) for s in rb.SIDES},
-            rb.TORSO_BODY,
+            {s: robot.leg(s).sole_site for s in SIDES},
+            robot.torso_body,
             lower,
             upper,
             legs,
@@ -471,7 +480,7 @@ class MujocoPlant:
                 noise = noise.reshape(2, 2, 3)
                 noise[:, 0] *= self._force_noise
                 noise[:, 1] *= self._torque_noise
-                for i, side in enumerate(rb.SIDES):
+                for i, side in enumerate(SIDES):
                     fa, ta = self.scene.ankle_force_adr[side], self.scene.ankle_torque_adr[side]
                     sensordata[fa : fa + 3] += noise[i, 0]
                     sensordata[ta : ta + 3] += noise[i, 1]
