@@ -1,10 +1,15 @@
-"""``surena-sim model``: print the robot model's parameter table as built (markdown by default)."""
+"""``surena-sim model [--robot ROBOT]``: print the robot model's parameter table as built (markdown by default).
+
+For a foreign MJCF the table is followed by what was adapted (motors, sole boxes, sensors, keyframe) and which
+roles were found from the model.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
+from surena_sim.commands.robot_arg import add_robot_argument
 from surena_sim.robot import load_mujoco_model, parameter_table
 
 
@@ -17,6 +22,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=True,
         help="markdown table (default) or plain aligned text (--no-markdown)",
     )
+    add_robot_argument(p)
     p.set_defaults(func=run)
 
 
@@ -34,6 +40,14 @@ def format_table(rows: list[tuple[str, str, str]], markdown: bool = True) -> str
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the table of the bundled model; exit code 0."""
-    sys.stdout.write(format_table(parameter_table(load_mujoco_model()), markdown=args.markdown) + "\n")
+    """Print the table of the robot (default the bundled surena3); exit code 0."""
+    from surena_sim.robots import resolve_robot
+
+    robot = resolve_robot(getattr(args, "robot", None))
+    rows = parameter_table(load_mujoco_model(robot=robot), robot)
+    if robot.adaptations or robot.discovered:
+        rows = [("robot", robot.name, str(robot.mjcf_path)), *rows]
+        rows += [("adapted", "-", note) for note in robot.adaptations]
+        rows += [("role found", "-", note) for note in robot.discovered]
+    sys.stdout.write(format_table(rows, markdown=args.markdown) + "\n")
     return 0

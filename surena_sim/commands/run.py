@@ -9,6 +9,8 @@ import argparse
 import os
 import sys
 
+from surena_sim.commands.robot_arg import add_robot_argument, robot_overrides
+
 # Off-screen rendering backend: must be chosen before mujoco is first imported.
 os.environ.setdefault("MUJOCO_GL", "egl")
 if os.environ["MUJOCO_GL"] == "egl":
@@ -36,6 +38,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--seed", metavar="N", type=int, default=None, help="seed of every random draw (default: scenario)"
     )
     p.add_argument("--duration", metavar="S", default=None, help="shortcut for --set duration=S")
+    add_robot_argument(p)
     p.add_argument(
         "--set",
         metavar="KEY=VALUE",
@@ -52,7 +55,7 @@ def main(args: argparse.Namespace) -> int:
     """Run the scenario, print where the files are and the verdict; return the exit code."""
     from surena_sim.runner import run
 
-    overrides = list(args.overrides)
+    overrides = robot_overrides(args.robot) + list(args.overrides)
     if args.duration is not None:
         overrides.insert(0, f"duration={args.duration}")
     result = run(

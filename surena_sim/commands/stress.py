@@ -24,6 +24,8 @@ from surena_sim.errors import SurenaError
 _LOG = logging.getLogger(__name__)
 
 
+from surena_sim.commands.robot_arg import add_robot_argument, robot_overrides
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``stress``."""
     from surena_sim.stress import sweep
@@ -120,6 +122,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=[],
         help='override a scenario value (TOML), e.g. sim.plant="lipm"',
     )
+    add_robot_argument(p)
     p.set_defaults(func=_main)
 
 
@@ -129,6 +132,7 @@ def _main(args: argparse.Namespace) -> int:
     from surena_sim.stress import report, sweep
     from surena_sim.stress.backends import make_backend
 
+    args.overrides = robot_overrides(args.robot) + list(args.overrides)
     scenario = resolve_scenario(args.scenario, args.controller, args.overrides)
     vary = None
     if args.vary is not None:

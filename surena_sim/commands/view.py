@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import argparse
 
+from surena_sim.commands.robot_arg import add_robot_argument, robot_overrides
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``view``."""
@@ -41,6 +43,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         dest="overrides",
         help="override a scenario key, as for `run` (dotted KEY, TOML VALUE); repeatable",
     )
+    add_robot_argument(p)
     p.set_defaults(func=main)
 
 
@@ -51,7 +54,7 @@ def main(args: argparse.Namespace) -> int:
     return view(
         args.scenario,
         controller=args.controller,
-        overrides=args.overrides,
+        overrides=robot_overrides(args.robot) + list(args.overrides),
         seed=args.seed,
         duration_s=args.duration,
     )

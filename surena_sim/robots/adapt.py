@@ -300,7 +300,8 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
         notes.append(f"{kinds['motor']} torque motors kept (gear 1, the same force ranges)")
 
     robot_geoms = 0
-    for g, gs in enumerate(spec.geoms):
+    geom_specs = list(spec.geoms)  # compiled geom i is geom_specs[i] (before geoms are added)
+    for g, gs in enumerate(geom_specs):
         if int(model.geom_bodyid[g]) != 0 and _colliding(model, g):
             gs.contype, gs.conaffinity, gs.margin = ROBOT_CONTYPE, ROBOT_CONAFFINITY, 0.0
             robot_geoms += 1
@@ -323,8 +324,8 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
         centre = np.array([(hi[0] + lo[0]) / 2, (hi[1] + lo[1]) / 2, bottom + half[2]])
         kinds_f = sorted({mujoco.mjtGeom(model.geom_type[g]).name.removeprefix("mjGEOM_").lower() for g in geoms})
         for g in geoms:
-            spec.geoms[g].contype = 0
-            spec.geoms[g].conaffinity = 0
+            geom_specs[g].contype = 0
+            geom_specs[g].conaffinity = 0
         sole = foot_spec.add_geom()
         sole.name = _name_free(geom_names, f"{side}_sole_geom")
         sole.type = mujoco.mjtGeom.mjGEOM_BOX
