@@ -64,7 +64,7 @@ IMU_ACCEL_SENSOR = _S3.imu_accel_sensor
 
 
 def default_robot() -> RobotDescription:
-    """The built-in ``surena3`` description."""
+    """Return the built-in ``surena3`` description."""
     return _S3
 
 

@@ -1,4 +1,4 @@
-"""``surena-sim model [--robot ROBOT]``: print the robot model's parameter table as built (markdown by default).
+"""``surena-sim model [--robot ROBOT]``: print the robot's parameter table as built (markdown by default).
 
 For a foreign MJCF the table is followed by what was adapted (motors, sole boxes, sensors, keyframe) and which
 roles were found from the model.

@@ -17,7 +17,7 @@ def add_robot_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def robot_overrides(robot: str | None) -> list[str]:
-    """The ``--set`` overrides ``--robot ROBOT`` stands for (none without it)."""
+    """Return the ``--set`` overrides ``--robot ROBOT`` stands for (none without it)."""
     if robot is None:
         return []
     from surena_sim.robots.registry import _looks_like_path

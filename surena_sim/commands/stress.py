@@ -19,12 +19,11 @@ import logging
 import os
 from pathlib import Path
 
+from surena_sim.commands.robot_arg import add_robot_argument, robot_overrides
 from surena_sim.errors import SurenaError
 
 _LOG = logging.getLogger(__name__)
 
-
-from surena_sim.commands.robot_arg import add_robot_argument, robot_overrides
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``stress``."""

@@ -276,9 +276,6 @@ def render_video(
 ) -> Path:
     """Render states to an MP4 file, written atomically.
 
-    ``robot`` (a :class:`~surena_sim.robots.description.RobotDescription`, default surena3) names the feet
-    drawn faded.
-
     Args:
         path: output ``.mp4``.
         model: the ``mujoco.MjModel`` the states belong to.
@@ -294,6 +291,8 @@ def render_video(
         camera_elevation_deg: its elevation, in [deg] (negative looks down).
         chart: a strip chart drawn beside the robot (the right :data:`CHART_WIDTH_FRACTION` of the frame;
             the robot's view keeps the full height, so its size in the frame is the same); ``None``: none.
+        robot: the :class:`~surena_sim.robots.description.RobotDescription` whose feet are drawn faded
+            (default surena3).
 
     Returns:
         The path written.

@@ -172,7 +172,7 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
     lowest = {}
     for g in range(model.ngeom):
         b = int(model.geom_bodyid[g])
-        if b == 0 or not _colliding(model, g) or not _chain(model, root, b) and b != root:
+        if b == 0 or not _colliding(model, g) or (not _chain(model, root, b) and b != root):
             continue
         R = data.xmat[b].reshape(3, 3)
         z = float((data.xpos[b] + _geom_points_in_body(model, g) @ R.T)[:, 2].min())
@@ -201,12 +201,17 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
         else:
             missing = "right" if "left" in feet else "left"
             feet[missing] = candidates[0]
-        found.append(f"feet {model.body(feet['left']).name} / {model.body(feet['right']).name} (lowest colliding)")
+        found.append(
+            f"feet {model.body(feet['left']).name} / {model.body(feet['right']).name} (lowest colliding)"
+        )
     if abs(lowest.get(feet["left"], 0.0) - lowest.get(feet["right"], 0.0)) > 0.05:
         raise _fail(name, "has no two feet at the same height (the lowest colliding bodies differ by > 5 cm)")
 
-    actuated = {int(model.actuator_trnid[a, 0]) for a in range(model.nu)
-                if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT}
+    actuated = {
+        int(model.actuator_trnid[a, 0])
+        for a in range(model.nu)
+        if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+    }
     legs = []
     for side in SIDES:
         chain = _chain(model, root, feet[side])
@@ -222,14 +227,27 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
         pitch = [j for j in hinges if int(np.argmax(axes[j])) == 1]
         roll = [j for j in hinges if int(np.argmax(axes[j])) == 0]
         if len(pitch) < 3:
-            raise _fail(name, f"{side} leg: needs hip pitch, knee and ankle pitch hinges (found {len(pitch)})")
+            raise _fail(
+                name,
+                f"has no two feet: the {side} leg down to {model.body(feet[side]).name} needs hip pitch, knee"
+                f" and ankle pitch hinges (found {len(pitch)} pitch hinges)",
+            )
         if not roll:
             raise _fail(name, f"{side} leg: has no hip roll hinge")
         hip_pitch, knee, ankle_pitch = pitch[0], pitch[1], pitch[2]
         hip_roll = roll[0]
         ankle_roll = next((j for j in roll if hinges.index(j) > hinges.index(knee)), -1)
-        legs.append(dict(chain=chain, hinges=hinges, hip_roll=hip_roll, hip_pitch=hip_pitch, knee=knee,
-                         ankle_pitch=ankle_pitch, ankle_roll=ankle_roll))
+        legs.append(
+            dict(
+                chain=chain,
+                hinges=hinges,
+                hip_roll=hip_roll,
+                hip_pitch=hip_pitch,
+                knee=knee,
+                ankle_pitch=ankle_pitch,
+                ankle_roll=ankle_roll,
+            )
+        )
         if ankle_roll < 0:
             notes.append(f"{side} leg has no ankle roll: the foot cannot hold a roll moment")
 
@@ -255,7 +273,8 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
     waist_roll = next((j for j in waist if int(np.argmax(np.abs(data.xaxis[j]))) == 0), -1)
     waist_pitch = next((j for j in waist if int(np.argmax(np.abs(data.xaxis[j]))) == 1), -1)
     arm_roots = [
-        c for c in _children(model, torso)
+        c
+        for c in _children(model, torso)
         if _hinges(model, _subtree(model, c)) and abs(float((data.xpos[c] - data.xpos[torso])[1])) > 0.05
     ]
     arm_roots.sort(key=lambda c: -float(data.xpos[c][1]))
@@ -295,7 +314,9 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
         if not act.name:
             act.name = model.joint(j).name
     if kinds.get("servo"):
-        notes.append(f"{kinds['servo']} position/velocity servos -> torque motors (gear 1, the joints' force ranges)")
+        notes.append(
+            f"{kinds['servo']} position/velocity servos -> torque motors (gear 1, the joints' force ranges)"
+        )
     if kinds.get("motor"):
         notes.append(f"{kinds['motor']} torque motors kept (gear 1, the same force ranges)")
 
@@ -322,7 +343,9 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
             raise _fail(name, f"{side} foot: its contact points span less than 2 cm ({hi - lo} m)")
         half = np.array([(hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, SOLE_THICKNESS_M / 2])
         centre = np.array([(hi[0] + lo[0]) / 2, (hi[1] + lo[1]) / 2, bottom + half[2]])
-        kinds_f = sorted({mujoco.mjtGeom(model.geom_type[g]).name.removeprefix("mjGEOM_").lower() for g in geoms})
+        kinds_f = sorted(
+            {mujoco.mjtGeom(model.geom_type[g]).name.removeprefix("mjGEOM_").lower() for g in geoms}
+        )
         for g in geoms:
             geom_specs[g].contype = 0
             geom_specs[g].conaffinity = 0
@@ -381,15 +404,21 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
     imu = root_spec.add_site()
     imu.name = _name_free(site_names, "imu")
     imu_sensors = []
-    for kind, stype in (("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT), ("gyro", mujoco.mjtSensor.mjSENS_GYRO),
-                        ("accel", mujoco.mjtSensor.mjSENS_ACCELEROMETER)):
+    for kind, stype in (
+        ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+        ("gyro", mujoco.mjtSensor.mjSENS_GYRO),
+        ("accel", mujoco.mjtSensor.mjSENS_ACCELEROMETER),
+    ):
         s = spec.add_sensor()
         s.name = _name_free(sensor_names, f"imu_{kind}")
         s.type = stype
         s.objtype = mujoco.mjtObj.mjOBJ_SITE
         s.objname = imu.name
         imu_sensors.append(s.name)
-    notes.append(f"pelvis IMU (site {imu.name!r} at the {model.body(root).name} origin: framequat, gyro, accelerometer)")
+    notes.append(
+        f"pelvis IMU (site {imu.name!r} at the {model.body(root).name} origin: framequat, gyro,"
+        " accelerometer)"
+    )
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
     notes.append("elliptic friction cones, impratio 10, sole solref 0.01 s")
@@ -436,16 +465,16 @@ def _soles_flat(model: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescript
     return ok and abs(zs[0] - zs[1]) < 0.002
 
 
-def _standing_keyframe(
-    spec: mujoco.MjSpec, robot: RobotDescription, wanted: str | None
-) -> tuple[str, str]:
+def _standing_keyframe(spec: mujoco.MjSpec, robot: RobotDescription, wanted: str | None) -> tuple[str, str]:
     """Pick or compute the standing keyframe; add it to ``spec``; return its name and a report line."""
     model = spec.compile()
     data = mujoco.MjData(model)
     keys = [model.key(k).name for k in range(model.nkey)]
     if wanted is not None:
         if wanted not in keys:
-            raise _fail(robot.name, f"[robot] keyframe: no keyframe {wanted!r} (keyframes: {', '.join(keys) or '-'})")
+            raise _fail(
+                robot.name, f"[robot] keyframe: no keyframe {wanted!r} (keyframes: {', '.join(keys) or '-'})"
+            )
         return wanted, f"keyframe {wanted!r} used as given ([robot] keyframe)"
     if "stand" in keys:
         mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
@@ -462,8 +491,13 @@ def _standing_keyframe(
     mujoco.mj_kinematics(model, data)
     per_leg = []
     for leg in robot.legs:
-        signs = [1.0 if data.xaxis[model.joint(j).id][1] >= 0 else -1.0 for j in (leg.hip_pitch, leg.knee, leg.ankle_pitch)]
-        per_leg.append(([int(model.joint(j).qposadr[0]) for j in (leg.hip_pitch, leg.knee, leg.ankle_pitch)], signs))
+        signs = [
+            1.0 if data.xaxis[model.joint(j).id][1] >= 0 else -1.0
+            for j in (leg.hip_pitch, leg.knee, leg.ankle_pitch)
+        ]
+        per_leg.append(
+            ([int(model.joint(j).qposadr[0]) for j in (leg.hip_pitch, leg.knee, leg.ankle_pitch)], signs)
+        )
     sole_ids = [model.site(leg.sole_site).id for leg in robot.legs]
     root = model.body(robot.root_body).id
 

@@ -109,13 +109,13 @@ class RobotDescription:
 
     # --- roles ---------------------------------------------------------------------------------------
     def leg(self, side: str) -> LegRoles:
-        """The :class:`LegRoles` of ``side`` (``"left"`` / ``"right"``)."""
+        """Return the :class:`LegRoles` of ``side`` (``"left"`` / ``"right"``)."""
         if side not in SIDES:
             raise KeyError(f"unknown side {side!r}; valid: {', '.join(SIDES)}")
         return self.legs[SIDES.index(side)]
 
     def hip_pitch_joint(self, side: str) -> str:
-        """The hip pitch hinge of ``side`` (the summary's ``max_hip_pitch_rad``)."""
+        """Return the hip pitch hinge of ``side`` (the summary's ``max_hip_pitch_rad``)."""
         return self.leg(side).hip_pitch
 
     @property
@@ -125,7 +125,7 @@ class RobotDescription:
 
     # --- the model -----------------------------------------------------------------------------------
     def mujoco_spec(self) -> mujoco.MjSpec:
-        """A fresh ``MjSpec`` of the robot alone, as adapted (each call parses it anew: edit it freely)."""
+        """Return a fresh ``MjSpec`` of the robot alone, as adapted (parsed anew per call: edit it freely)."""
         try:
             if self.mjcf_xml is not None:
                 spec = mujoco.MjSpec.from_string(self.mjcf_xml)
@@ -136,11 +136,11 @@ class RobotDescription:
         return spec
 
     def mujoco_model(self) -> mujoco.MjModel:
-        """The compiled robot alone (cached per description; treat it as read-only)."""
+        """Return the compiled robot alone (cached per description; treat it as read-only)."""
         return _compiled(self)
 
     def model_file(self) -> Path:
-        """A file holding the (adapted) MJCF, for readers that need a path (Pinocchio).
+        """Return a file holding the (adapted) MJCF, for readers that need a path (Pinocchio).
 
         The source file itself when nothing was adapted; otherwise the adapted text, written once per
         content (atomically) into the user's cache folder (``$XDG_CACHE_HOME/surena-sim/robots``).
