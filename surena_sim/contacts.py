@@ -6,10 +6,13 @@ the terrain, from the geometry, while it is near level (within ``EDGE_TILT_RAD``
 edge, or a swing sole that touches, contributes its reported contact points. The
 support polygon is the convex hull (:meth:`SupportPolygon.from_points`) on the ground plane:
 
-- floor: the four sole corners projected on the ground;
+What a stance sole contributes on each terrain kind comes from :mod:`surena_sim.terrains`:
+
+- floor (and mat): the four sole corners projected on the ground;
 - lumber: the strip where the sole's footprint overlaps the beam top (a convex clip, at most the beam's
   width across);
-- rock: always computed geometrically, every tick: the point where the sphere meets the sole plane,
+- rock (a point-contact terrain): always computed geometrically, every tick: the point where the sphere
+  meets the sole plane,
   ``centre + r * z_foot`` (z_foot: the sole's outward normal reversed), which moves as the foot rolls.
   MuJoCo's own sphere-box contact point is this point up to half the penetration along the normal.
 
@@ -24,6 +27,7 @@ import mujoco
 import numpy as np
 
 from surena_sim.support import SupportPolygon
+from surena_sim.terrains import get_terrain
 
 if TYPE_CHECKING:
     from surena_sim.scene import Scene
@@ -60,7 +64,10 @@ class SupportTracker:
         self._terrain_ids = np.array(scene.terrain_geom_ids, dtype=int)
         self._support_id = scene.support_geom_id
         self._kind = scene.terrain
-        self._height = scene.support_height_m
+        self.terrain = get_terrain(scene.terrain)
+        self._point_contact = self.terrain.point_contact
+        self.model = model
+        self.height_m = self._height = scene.support_height_m
         self._support_pos = model.geom_pos[self._support_id].copy()
         self._support_size = model.geom_size[self._support_id].copy()
         self._rock_radius = float(self._support_size[0])
@@ -111,19 +118,10 @@ class SupportTracker:
 
     def _sole_gap(self, data: mujoco.MjData, sole_geom_id: int) -> float:
         """Height of the sole above the support, in [m] (negative when penetrating)."""
-        R = data.geom_xmat[sole_geom_id].reshape(3, 3)
-        if self._kind == "rock":
-            z_sole = R[:, 2]
-            bottom_centre = data.geom_xpos[sole_geom_id] - self._model.geom_size[sole_geom_id][2] * z_sole
-            return float((bottom_centre - self.rock_point_in_world(data, sole_geom_id)) @ z_sole)
-        return float(self.sole_corners_in_world(data, sole_geom_id)[:, 2].min()) - self._height
+        return self.terrain.sole_gap(self, data, sole_geom_id)
 
     def _fallback(self, data: mujoco.MjData, sole_geom_id: int) -> np.ndarray:
-        if self._kind == "rock":
-            return self.rock_point_in_world(data, sole_geom_id)[None, :2]
-        if self._kind == "lumber" and sole_geom_id in self._sole_ids:
-            return self.beam_strip_in_world(data, sole_geom_id)
-        return self.sole_corners_in_world(data, sole_geom_id)[:, :2]
+        return self.terrain.fallback_points(self, data, sole_geom_id, sole_geom_id in self._sole_ids)
 
     # ----------------------------------------------------------------------------------------------
     def points_in_world(self, data: mujoco.MjData) -> np.ndarray:
@@ -138,7 +136,7 @@ class SupportTracker:
             stance = g in self._sole_ids
             pts = pos[sole == g] if g in soles_in_contact else _NO_POINTS
             touching = len(pts) > 0
-            if self._kind == "rock" and stance:
+            if self._point_contact and stance:
                 apex, gap = self._rock_apex_and_gap(data, g)
                 if gap <= FALLBACK_GAP_M:
                     touching = True

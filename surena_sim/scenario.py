@@ -28,8 +28,9 @@ import numpy as np
 
 from surena_sim.errors import ScenarioError
 from surena_sim.paths import scenarios_dir
+from surena_sim.terrains.registry import get_terrain, terrain_names
 
-TERRAINS = ("floor", "lumber", "rock")
+TERRAINS = terrain_names()
 ESTIMATORS = ("kinematic_inertial", "ground_truth")
 PUSH_ROLES = ("com", "pelvis", "torso")
 SUPPORTS = ("both", "left", "right")
@@ -437,11 +438,6 @@ _PUSH_REQUIRED = ("start", "duration", "force")
 _CONTROLLER_KEYS = ("name", "params")
 _SIM_KEYS = ("plant", "timestep", "control_rate", "sensor_noise", "allow_short", "control_delay")
 _VIDEO_KEYS = ("width", "height", "fps", "slow_motion", "slow_window")
-_STANCES_BY_TERRAIN = {
-    "floor": ("both", "left", "right"),
-    "lumber": ("left", "right"),
-    "rock": ("left", "right"),
-}
 
 
 def registered_controller_names() -> list[str]:
@@ -487,7 +483,7 @@ def scenario_from_dict(
     )
     st = chk.table(top.get("stance", {}), "stance", _STANCE_KEYS)
     support = chk.string(st.get("support", StanceSpec.support), "stance.support", SUPPORTS, "support")
-    hosts = _STANCES_BY_TERRAIN[terrain.kind]
+    hosts = get_terrain(terrain.kind).supports
     if support not in hosts:
         raise chk.fail(
             "stance.support",

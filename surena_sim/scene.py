@@ -29,20 +29,14 @@ import mujoco
 import numpy as np
 
 from surena_sim.errors import ModelError
-from surena_sim.paths import terrain_xml
 from surena_sim.robots.description import SIDES, RobotDescription
 from surena_sim.support import SupportPolygon
+from surena_sim.terrains import Terrain, get_terrain
 
 log = logging.getLogger(__name__)
 
 TERRAIN_PREFIX = "terrain/"
 SWING_CLEARANCE_M = 0.12
-#: terrain kind -> (valid supports, name of the terrain geom the stance sole stands on)
-TERRAINS: dict[str, tuple[tuple[str, ...], str]] = {
-    "floor": (("both", "left", "right"), "floor"),
-    "lumber": (("left", "right"), "beam"),
-    "rock": (("left", "right"), "rock"),
-}
 
 
 @dataclass(frozen=True)
@@ -118,9 +112,7 @@ class Scene:
 
 def valid_supports(terrain: str) -> tuple[str, ...]:
     """Return the supports a terrain allows (raises ModelError for an unknown terrain)."""
-    if terrain not in TERRAINS:
-        raise ModelError(f"unknown terrain {terrain!r}; valid: {', '.join(TERRAINS)}")
-    return TERRAINS[terrain][0]
+    return get_terrain(terrain).supports
 
 
 def build_scene(
@@ -155,7 +147,7 @@ def build_scene(
         from surena_sim.robot import default_robot
 
         robot = default_robot()
-    terrain_path = terrain_xml(terrain)
+    terrain_path = get_terrain(terrain).model_path()
     for p in (robot.mjcf_path, terrain_path):
         if not p.is_file():
             raise ModelError(f"model file not found: {p}")
@@ -176,11 +168,12 @@ def build_scene(
 
     stance = ("left", "right") if support == "both" else (support,)
     swing = tuple(s for s in SIDES if s not in stance)
-    support_geom_id = model.geom(TERRAIN_PREFIX + TERRAINS[terrain][1]).id
-    support_height = _support_top(model, support_geom_id)
+    kind = get_terrain(terrain)
+    support_geom_id = model.geom(TERRAIN_PREFIX + kind.support_geom).id
+    support_height = kind.support_top(model, support_geom_id)
 
     ids = _ids(model, robot)
-    qpos = _stance_qpos(model, robot, stance, swing, support_height, support_geom_id)
+    qpos = _stance_qpos(model, robot, kind, stance, swing, support_height, support_geom_id)
     qpos, ctrl = _settle_contact(model, qpos)
 
     scene = Scene(
@@ -224,19 +217,6 @@ def _ids(model: mujoco.MjModel, robot: RobotDescription) -> dict:
     )
 
 
-def _support_top(model: mujoco.MjModel, geom_id: int) -> float:
-    """Height of the highest point of a static terrain geom, in [m]."""
-    t = model.geom_type[geom_id]
-    pos, size = model.geom_pos[geom_id], model.geom_size[geom_id]
-    if t == mujoco.mjtGeom.mjGEOM_PLANE:
-        return float(pos[2])
-    if t == mujoco.mjtGeom.mjGEOM_BOX:
-        return float(pos[2] + size[2])
-    if t == mujoco.mjtGeom.mjGEOM_SPHERE:
-        return float(pos[2] + size[0])
-    raise ModelError(f"unsupported support geom type {t} for {model.geom(geom_id).name}")
-
-
 def _jadr(model: mujoco.MjModel, name: str) -> int:
     return int(model.joint(name).qposadr[0])
 
@@ -244,6 +224,7 @@ def _jadr(model: mujoco.MjModel, name: str) -> int:
 def _stance_qpos(
     model: mujoco.MjModel,
     robot: RobotDescription,
+    kind: Terrain,
     stance: tuple[str, ...],
     swing: tuple[str, ...],
     support_height: float,
@@ -308,10 +289,7 @@ def _stance_qpos(
                 f"could not put the CoM above the {st} sole (residual {np.linalg.norm(err):.2e} m)"
             )
         qpos = lean(qpos, *x)
-        if support_geom == model.geom(TERRAIN_PREFIX + "floor").id:
-            target_xy = stand_sole[:2]
-        else:
-            target_xy = model.geom_pos[support_geom][:2].copy()
+        target_xy = kind.stance_target_xy(model, support_geom, stand_sole[:2])
     else:
         kin(qpos)
         target_xy = np.mean([data.site(robot.leg(s).sole_site).xpos[:2] for s in stance], axis=0)

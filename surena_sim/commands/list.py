@@ -37,7 +37,7 @@ def lines() -> list[str]:
 
 
 def robot_entries() -> dict[str, str]:
-    """Return the registered robots (entry-point group ``surena_sim.robots``, built-ins too) and their targets."""
+    """Return the registered robots (group ``surena_sim.robots``, built-ins too) and their targets."""
     from importlib import metadata
 
     from surena_sim.robots.registry import _BUILTIN, ENTRY_POINT_GROUP

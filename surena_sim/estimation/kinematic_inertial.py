@@ -45,6 +45,7 @@ import numpy as np
 from surena_sim import robot as rb
 from surena_sim.estimation.sensors import SensorReadings
 from surena_sim.scene import Scene
+from surena_sim.terrains import get_terrain
 
 TILT_TRUST_RAD = 0.02  # a sole tilted this far from level has its kinematic measurement variance doubled
 
@@ -131,7 +132,7 @@ class KinematicInertialEstimator:
             R = R.reshape(3, 3)
             sole_in_site = R.T @ (model.site_pos[self._sole_site[s]] - model.site_pos[site])
             self._ankle_in_foot[s] = (model.site_pos[site].copy(), R, float(sole_in_site[2]))
-        self._rock = scene.terrain == "rock"
+        self._rock = get_terrain(scene.terrain).point_contact
         support = scene.support_geom_id
         self._rock_centre = model.geom_pos[support].copy()
         self._rock_radius = float(model.geom_size[support][0]) if self._rock else 0.0

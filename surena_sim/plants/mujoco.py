@@ -44,6 +44,8 @@ static torques (a placeholder that ignores the balance command); ``mode="wbc"`` 
 from __future__ import annotations
 
 import collections
+import dataclasses
+import functools
 import logging
 import math
 
@@ -65,13 +67,42 @@ from surena_sim.scenario import Push, Scenario, active_pushes
 from surena_sim.scene import Scene, build_scene
 from surena_sim.state import RobotParams, StateEstimate
 from surena_sim.support import SupportPolygon
+from surena_sim.terrains import get_terrain
+from surena_sim.terrains.base import EDGE_MARGIN_M
+from surena_sim.terrains.lumber import LINE_WIDTH_M, STRIP_WIDTH_USED  # noqa: F401 (importable from here)
 from surena_sim.wholebody import FootContact, WholeBodyGains, WholeBodyLayer
 
 _LOG = logging.getLogger(__name__)
 
-LINE_WIDTH_M = 0.004  # a beam strip narrower than this is modelled as a line contact
-STRIP_WIDTH_USED = 0.5  # fraction of the beam strip's width the planned contact forces may use
-EDGE_MARGIN_M = 0.01  # planned contact points lie this far inside the sole / strip edges
+
+@functools.lru_cache(maxsize=1)
+def _reference_mass_kg() -> float:
+    """Mass of the robot the default gains were tuned on (the built-in ``surena3``), in [kg]."""
+    return rb.model_facts(robot=rb.default_robot()).mass_kg
+
+
+def gains_for_mass(mass_kg: float) -> WholeBodyGains:
+    """Return the default whole-body gains for a robot of ``mass_kg``, in [kg].
+
+    The defaults were tuned on ``surena3`` (98 kg). The force and centroidal-moment tasks weigh squared
+    residuals in newtons, so for a robot ``s = 98 / mass`` times lighter their weights scale by ``s^2``,
+    the force scaling and the normal-force bound by ``1 / s``; the acceleration tasks (swing foot, torso,
+    posture, contact) are mass-independent and stay. ``surena3`` gets the defaults unchanged.
+    """
+    base = WholeBodyGains()
+    s = _reference_mass_kg() / float(mass_kg)
+    if s == 1.0:
+        return base
+    return dataclasses.replace(
+        base,
+        force_scale=base.force_scale / s,
+        w_force_xy=base.w_force_xy * s * s,
+        w_force_z=base.w_force_z * s * s,
+        w_torque_xy=base.w_torque_xy * s * s,
+        w_torque_z=base.w_torque_z * s * s,
+        w_force_reg=base.w_force_reg * s * s,
+        fz_max=base.fz_max / s,
+    )
 
 
 class MujocoPlant:
@@ -81,7 +112,8 @@ class MujocoPlant:
         scenario: the scenario (terrain, stance, friction, timestep, control rate).
         oracle: fill ``push_force_true_in_world`` in the estimates (oracle-mode controllers only).
         mode: ``"wbc"`` (the whole-body QP) or ``"posture"`` (joint PD placeholder).
-        gains: whole-body task gains (default :class:`WholeBodyGains`).
+        gains: whole-body task gains (default: :class:`WholeBodyGains` scaled to the robot's mass by
+            :func:`gains_for_mass`; given gains are used as they are).
         support_from_geometry: give the controller the stance soles' footprint from the contact geometry
             instead of the estimator's instantaneous-contact polygon (see :meth:`_make_estimate`).
 
@@ -193,6 +225,7 @@ class MujocoPlant:
         self._sole_site = {s: self.scene.sole_site_ids[s] for s in SIDES}
         self._support_geom = self.scene.support_geom_id
         self._terrain_kind = self.scene.terrain
+        self._terrain_model = get_terrain(self.scene.terrain)
         self._wbc: WholeBodyLayer | None = None
         if mode == "wbc":
             self._wbc = self._make_wbc(gains)
@@ -250,10 +283,14 @@ class MujocoPlant:
             if self.scenario.mismatch.friction is None
             else self.scenario.mismatch.friction,
             joint_damping=m.dof_damping.copy(),
-            gains=gains,
+            gains=gains if gains is not None else gains_for_mass(self.true_robot.mass_kg),
             joint_range=joint_range,
             flywheel_inertia=np.asarray(self.robot.flywheel_inertia_kgm2),
         )
+
+    def inner_sole_corners(self, side: str) -> np.ndarray:
+        """Return the sole's bottom corners ``EDGE_MARGIN_M`` inside its edges (sole frame), ``(4, 3)``."""
+        return self._inner_corners[side]
 
     def reset(self) -> StateEstimate:
         """Put the robot in the scene's initial stance and return the first estimate."""
@@ -290,55 +327,8 @@ class MujocoPlant:
         terrain is the map, the feet where the estimate puts them).
         """
         d = self._sense_data if data is None else data
-        out = []
-        for s in self._stance:
-            g = self._sole_geom[s]
-            if self._terrain_kind == "rock":
-                point = self.tracker.rock_point_in_world(d, g)
-                out.append(FootContact(s, "point", point[None, :]))
-            elif self._terrain_kind == "lumber":
-                strip = self.tracker.beam_strip_in_world(d, g)
-                R = d.geom_xmat[self._support_geom].reshape(3, 3)
-                axis = R[:, 0]
-                centre = d.geom_xpos[self._support_geom]
-                if len(strip) == 0:
-                    strip = self.tracker.sole_corners_in_world(d, g)[:, :2]
-                # The strip where the sole overlaps the beam top, as a rectangle along / across the beam.
-                # A beam of real width (a box) holds the foot like a thin area (6D, its four corners carry the
-                # forces, so the CoP stays on the strip); a beam narrower than LINE_WIDTH_M is a line: 5D,
-                # rotation about the beam free, forces at the two ends.
-                across_axis = R[:, 1]
-                rel = strip - centre[:2]
-                along = rel @ axis[:2]
-                across = rel @ across_axis[:2]
-                a0, a1 = along.min() + EDGE_MARGIN_M, along.max() - EDGE_MARGIN_M
-                c0, c1 = across.min(), across.max()
-                # keep the planned CoP off the strip's edges (a CoP on an edge rolls the foot)
-                shrink = 0.5 * (1.0 - STRIP_WIDTH_USED) * (c1 - c0)
-                c0, c1 = c0 + shrink, c1 - shrink
-                top = self.scene.support_height_m
-                base = np.array([centre[0], centre[1], top])
-                if c1 - c0 < LINE_WIDTH_M:
-                    mid = 0.5 * (c0 + c1)
-                    ends = np.array(
-                        [base + a0 * axis + mid * across_axis, base + a1 * axis + mid * across_axis]
-                    )
-                    ends[:, 2] = top
-                    out.append(FootContact(s, "line", ends, axis.copy()))
-                else:
-                    corners = np.array(
-                        [
-                            base + a * axis + c * across_axis
-                            for a, c in ((a1, c1), (a0, c1), (a0, c0), (a1, c0))
-                        ]
-                    )
-                    corners[:, 2] = top
-                    out.append(FootContact(s, "area", corners))
-            else:
-                # the sole's bottom corners pulled in by EDGE_MARGIN_M along both sole axes (a CoP on an
-                # edge tips the foot): fixed points in the sole frame
-                R = d.geom_xmat[g].reshape(3, 3)
-                out.append(FootContact(s, "area", d.geom_xpos[g] + self._inner_corners[s] @ R.T))
+        terrain = self._terrain_model
+        out = [terrain.believed_contact(self, d, s, self._sole_geom[s]) for s in self._stance]
         return tuple(out)
 
     def footprint_points_in_world(self, data: mujoco.MjData | None = None) -> np.ndarray:
@@ -349,18 +339,7 @@ class MujocoPlant:
         whole-body layer's believed contact points (:meth:`believed_contacts`) lie inside this.
         """
         d, tracker = (self.data if data is None else data), self.tracker
-        parts = []
-        for s in self._stance:
-            g = self._sole_geom[s]
-            if self._terrain_kind == "rock":
-                parts.append(tracker.rock_point_in_world(d, g)[None, :2])
-                continue
-            if self._terrain_kind == "lumber":
-                strip = tracker.beam_strip_in_world(d, g)
-                if len(strip):
-                    parts.append(np.asarray(strip, dtype=float)[:, :2])
-                    continue
-            parts.append(tracker.sole_corners_in_world(d, g)[:, :2])
+        parts = [self._terrain_model.footprint_points(tracker, d, self._sole_geom[s]) for s in self._stance]
         return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
 
     def _control(self, command: BalanceCommand) -> tuple[float | None, bool]:

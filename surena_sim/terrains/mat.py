@@ -1,0 +1,25 @@
+"""A soft mat: a 1 m x 1 m, 4 cm foam mat on the floor, with a soft, damped contact (solref 0.05 s).
+
+Shows how a terrain is added: this module and one registry entry (plus ``models/terrain/mat.xml``). The
+feet stand on it with the whole sole, as on the floor; the mat sinks a few millimetres under the robot.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from surena_sim.terrains.base import Terrain
+
+
+class Mat(Terrain):
+    """Soft foam mat (``models/terrain/mat.xml``): area contact, every stance, soft contact."""
+
+    name = "mat"
+    supports = ("both", "left", "right")
+    support_geom = "mat"
+    description = "soft 4 cm foam mat (solref 0.05 s), area contact (both feet or one)"
+
+    def stance_target_xy(self, model: mujoco.MjModel, geom_id: int, stand_sole_xy: np.ndarray) -> np.ndarray:
+        """One-foot stance keeps the stance sole where it was in the standing keyframe (the mat is wide)."""
+        return stand_sole_xy
