@@ -273,22 +273,32 @@ def _stance_qpos(
             kin(q)
             return data.subtree_com[1][:2] - data.site(robot.leg(st).sole_site).xpos[:2]
 
-        x = np.zeros(2)
-        for _ in range(20):
-            err = com_error(lean(qpos, *x))
-            if np.linalg.norm(err) < 1e-10:
+        def solve_lean(q0: np.ndarray) -> np.ndarray:
+            x = np.zeros(2)
+            for _ in range(20):
+                err = com_error(lean(q0, *x))
+                if np.linalg.norm(err) < 1e-10:
+                    break
+                J = np.empty((2, 2))
+                for k in range(2):
+                    dx = np.zeros(2)
+                    dx[k] = 1e-6
+                    J[:, k] = (com_error(lean(q0, *(x + dx))) - err) / 1e-6
+                x -= np.linalg.solve(J, err)
+            else:
+                raise ModelError(
+                    f"could not put the CoM above the {st} sole (residual {np.linalg.norm(err):.2e} m)"
+                )
+            return lean(q0, *x)
+
+        # a robot whose hip and ankle axes are not parallel tilts the sole in the lean: level it with the
+        # stance ankle, lean again (a robot with parallel axes, surena3, needs no pass of this)
+        qpos = solve_lean(qpos)
+        for _ in range(5):
+            leveled = _level_sole(model, data, robot, qpos, st)
+            if leveled is None:
                 break
-            J = np.empty((2, 2))
-            for k in range(2):
-                dx = np.zeros(2)
-                dx[k] = 1e-6
-                J[:, k] = (com_error(lean(qpos, *(x + dx))) - err) / 1e-6
-            x -= np.linalg.solve(J, err)
-        else:
-            raise ModelError(
-                f"could not put the CoM above the {st} sole (residual {np.linalg.norm(err):.2e} m)"
-            )
-        qpos = lean(qpos, *x)
+            qpos = solve_lean(leveled)
         target_xy = kind.stance_target_xy(model, support_geom, stand_sole[:2])
     else:
         kin(qpos)
@@ -299,6 +309,44 @@ def _stance_qpos(
     qpos[0:2] += target_xy - sole[:2]
     qpos[2] += support_height - sole[2]
     return qpos
+
+
+def _level_sole(
+    model: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescription, qpos: np.ndarray, side: str
+) -> np.ndarray | None:
+    """Turn ``side``'s ankle (pitch, and roll if it has one) until its sole is level; ``None`` if it is."""
+    leg = robot.leg(side)
+    site = model.site(leg.sole_site).id
+    adrs = [_jadr(model, j) for j in (leg.ankle_pitch, leg.ankle_roll) if j]
+
+    def tilt(q: np.ndarray) -> np.ndarray:
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        return data.site_xmat[site].reshape(3, 3)[:2, 2].copy()  # the sole normal's x, y in the world
+
+    q = qpos.copy()
+    err = tilt(q)
+    if np.linalg.norm(err) < 1e-9:
+        return None
+    for _ in range(20):
+        J = np.empty((2, len(adrs)))
+        for k, adr in enumerate(adrs):
+            dq = q.copy()
+            dq[adr] += 1e-6
+            J[:, k] = (tilt(dq) - err) / 1e-6
+        step = np.linalg.lstsq(J, -err, rcond=None)[0]
+        for k, adr in enumerate(adrs):
+            q[adr] += step[k]
+        err = tilt(q)
+        if np.linalg.norm(err) < 1e-10:
+            break
+    if np.linalg.norm(err) > 1e-6:
+        why = "" if leg.ankle_roll else " (its leg has no ankle roll)"
+        raise ModelError(
+            f"robot {robot.name}: cannot stand on the {side} foot with the sole flat and the pelvis"
+            f" upright{why}"
+        )
+    return q
 
 
 def _axis_sign(model: mujoco.MjModel, data: mujoco.MjData, joint: str, axis: int) -> float:

@@ -100,3 +100,20 @@ def test_g1_paper_rock_with_the_push_scaled_to_its_mass(tmp_path):
     # (140, 100) N x 0.05 s on 98 kg -> the same impulse per kg on 33.34 kg
     assert s["push_impulse_Ns"][0] == pytest.approx(7.0 * 33.341 / 98.0, rel=1e-3)
     assert result.recovered, s["failure"]
+
+
+@pytest.mark.parametrize("name", ["unitree_g1", "unitree_h1"])
+@pytest.mark.parametrize(("terrain", "support"), [("floor", "both"), ("lumber", "right"), ("rock", "left")])
+def test_placed_on_every_terrain_at_rest(name, terrain, support):
+    from surena_sim.scene import build_scene
+
+    robot = resolve_robot(name)
+    scene = build_scene(terrain, support, robot=robot)  # raises unless only the stance sole(s) touch
+    data = scene.make_data()
+    mujoco.mj_forward(scene.model, data)
+    # static equilibrium: the contact forces carry the weight with the holding torques (no transient)
+    weight = scene.model.body_subtreemass[scene.root_body_id] * 9.81
+    assert data.qfrc_constraint[2] == pytest.approx(weight, rel=1e-3)
+    for side in scene.stance_sides:
+        sole = data.site_xpos[scene.sole_site_ids[side]]
+        assert sole[2] == pytest.approx(scene.support_height_m, abs=3e-3)

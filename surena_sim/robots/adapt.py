@@ -476,17 +476,14 @@ def _standing_keyframe(spec: mujoco.MjSpec, robot: RobotDescription, wanted: str
                 robot.name, f"[robot] keyframe: no keyframe {wanted!r} (keyframes: {', '.join(keys) or '-'})"
             )
         return wanted, f"keyframe {wanted!r} used as given ([robot] keyframe)"
+    own_key = False
+    q = model.qpos0.copy()
     if "stand" in keys:
         mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
         mujoco.mj_forward(model, data)
         if _soles_flat(model, data, robot):
-            qpos = data.qpos.copy()
-            z0 = min(data.site_xpos[model.site(leg.sole_site).id][2] for leg in robot.legs)
-            if abs(z0) > 1e-4:  # put the soles on z = 0
-                qpos[2] -= z0
-                spec.key("stand").qpos = qpos
-            return "stand", "keyframe 'stand' of the model used (soles flat)"
-    q = model.qpos0.copy()
+            own_key = True
+            q = data.qpos.copy()
     data.qpos[:] = q
     mujoco.mj_kinematics(model, data)
     per_leg = []
@@ -527,6 +524,17 @@ def _standing_keyframe(spec: mujoco.MjSpec, robot: RobotDescription, wanted: str
             lean -= ex / ((ex2 - ex) / 1e-5)
         return lean
 
+    if own_key:  # the model's own standing pose, leaned (hip / ankle pitch, soles flat) over the soles
+        lean = balanced(0.0)
+        qpos = pose(0.0, lean)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(model, data)
+        qpos[0:3] -= np.mean([data.site_xpos[s] for s in sole_ids], axis=0)
+        spec.key("stand").qpos = qpos
+        return "stand", (
+            f"keyframe 'stand' of the model used (soles flat), hip / ankle pitch leaned {lean:+.4f} rad"
+            " to put the CoM over the soles' midpoint"
+        )
     straight, _ = com_over_soles(0.0, balanced(0.0))
     target = STAND_COM_FRACTION * straight
     lo, hi = 0.0, 1.5
