@@ -102,18 +102,34 @@ def test_g1_paper_rock_with_the_push_scaled_to_its_mass(tmp_path):
     assert result.recovered, s["failure"]
 
 
-@pytest.mark.parametrize("name", ["unitree_g1", "unitree_h1"])
-@pytest.mark.parametrize(("terrain", "support"), [("floor", "both"), ("lumber", "right"), ("rock", "left")])
-def test_placed_on_every_terrain_at_rest(name, terrain, support):
+@pytest.mark.parametrize(
+    ("name", "terrain", "support"),
+    [
+        ("unitree_g1", "floor", "both"),
+        ("unitree_g1", "lumber", "right"),
+        ("unitree_g1", "rock", "left"),
+        ("unitree_g1", "mat", "right"),
+        ("unitree_h1", "floor", "both"),
+    ],
+)
+def test_placed_on_the_terrain_at_rest(name, terrain, support):
     from surena_sim.scene import build_scene
 
-    robot = resolve_robot(name)
-    scene = build_scene(terrain, support, robot=robot)  # raises unless only the stance sole(s) touch
+    scene = build_scene(terrain, support, robot=resolve_robot(name))  # only the stance sole(s) touch
     data = scene.make_data()
-    mujoco.mj_forward(scene.model, data)
-    # static equilibrium: the contact forces carry the weight with the holding torques (no transient)
+    # static equilibrium from the first step: the contacts carry the weight, nothing accelerates
     weight = scene.model.body_subtreemass[scene.root_body_id] * 9.81
-    assert data.qfrc_constraint[2] == pytest.approx(weight, rel=1e-3)
+    assert data.qfrc_constraint[2] == pytest.approx(weight, rel=1e-4)
+    # (the H1's computed keyframe centres the CoM over the soles in x only: a 0.2 rad/s^2 roll start)
+    assert np.abs(data.qacc).max() < 0.5
     for side in scene.stance_sides:
-        sole = data.site_xpos[scene.sole_site_ids[side]]
-        assert sole[2] == pytest.approx(scene.support_height_m, abs=3e-3)
+        assert data.site_xmat[scene.sole_site_ids[side]][8] == pytest.approx(1.0, abs=1e-6)  # flat
+
+
+def test_h1_cannot_stand_on_one_flat_foot():
+    from surena_sim.errors import ModelError
+    from surena_sim.scene import build_scene
+
+    # no ankle roll: with the pelvis upright the lean tilts the sole, and nothing can level it
+    with pytest.raises(ModelError, match="no ankle roll"):
+        build_scene("lumber", "right", robot=resolve_robot("unitree_h1"))

@@ -145,7 +145,7 @@ BAD_OVERRIDES = [
         r"push\[0\]: must end by duration - 5 s = 0 s .*ends at 1\.05 s \(from --set duration=5\)",
     ),
     (["push.0.start=2.5"], r"push\[0\]: must end by duration - 5 s = 2 s"),
-    (["terrain.kind=sand"], r"terrain\.kind: unknown terrain 'sand' \(valid: floor, lumber, rock\)"),
+    (["terrain.kind=sand"], r"terrain\.kind: unknown terrain 'sand' \(valid: floor, lumber, rock, mat\)"),
     (["stance.support=three"], r"stance\.support: unknown support 'three' \(valid: both, left, right\)"),
     (["stance.support=both"], r"stance\.support: terrain 'rock' cannot host support 'both'"),
     (["terrain.kind=lumber", "stance.support=both"], r"stance\.support: terrain 'lumber' cannot host"),
