@@ -45,6 +45,7 @@ import numpy as np
 from surena_sim import robot as rb
 from surena_sim.estimation.sensors import SensorReadings
 from surena_sim.scene import Scene
+from surena_sim.terrains import get_terrain
 
 TILT_TRUST_RAD = 0.02  # a sole tilted this far from level has its kinematic measurement variance doubled
 
@@ -102,7 +103,8 @@ class KinematicInertialEstimator:
         self.data = mujoco.MjData(model)
         self._gravity = model.opt.gravity.copy()
         self._g = float(np.linalg.norm(self._gravity))
-        imu = model.site(rb.IMU_SITE)
+        robot = scene.robot if scene.robot is not None else rb.default_robot()
+        imu = model.site(robot.imu_site)
         self._imu_body = int(imu.bodyid[0])
         if self._imu_body != scene.root_body_id:
             raise ValueError("the IMU site must be on the root (pelvis) body")
@@ -130,7 +132,7 @@ class KinematicInertialEstimator:
             R = R.reshape(3, 3)
             sole_in_site = R.T @ (model.site_pos[self._sole_site[s]] - model.site_pos[site])
             self._ankle_in_foot[s] = (model.site_pos[site].copy(), R, float(sole_in_site[2]))
-        self._rock = scene.terrain == "rock"
+        self._rock = get_terrain(scene.terrain).point_contact
         support = scene.support_geom_id
         self._rock_centre = model.geom_pos[support].copy()
         self._rock_radius = float(model.geom_size[support][0]) if self._rock else 0.0
