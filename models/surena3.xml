@@ -73,27 +73,27 @@
       <body name="left_hip_yaw_link" pos="0 0.09 -0.05">
         <joint name="left_hip_yaw" class="hip_yaw" axis="0 0 1"/>
         <inertial pos="0 0 -0.03" mass="1.5" diaginertia="0.0017375 0.0017375 0.001875"/>
-        <geom name="left_hip_yaw_geom" type="cylinder" size="0.05 0.03" pos="0 0 -0.03"/>
+        <geom name="left_hip_yaw_geom" contype="6" conaffinity="9" type="cylinder" size="0.05 0.03" pos="0 0 -0.03"/>
         <body name="left_hip_roll_link" pos="0 0 -0.07">
           <joint name="left_hip_roll" class="hip_roll" axis="1 0 0"/>
           <inertial pos="0 0 0" mass="2" diaginertia="0.00333333 0.00406667 0.00406667"/>
-          <geom name="left_hip_roll_geom" type="box" size="0.06 0.05 0.05"/>
+          <geom name="left_hip_roll_geom" contype="6" conaffinity="9" type="box" size="0.06 0.05 0.05"/>
           <body name="left_thigh" pos="0 0 0">
             <joint name="left_hip_pitch" class="hip_pitch" axis="0 1 0"/>
             <inertial pos="0 0 -0.14" mass="9" diaginertia="0.108225 0.108225 0.02205"/>
-            <geom name="left_thigh_geom" type="capsule" size="0.06" fromto="0 0 -0.06 0 0 -0.3"/>
+            <geom name="left_thigh_geom" contype="6" conaffinity="9" type="capsule" size="0.06" fromto="0 0 -0.06 0 0 -0.3"/>
             <body name="left_shank" pos="0 0 -0.36">
               <joint name="left_knee" class="knee" axis="0 1 0"/>
               <inertial pos="0 0 -0.13" mass="10" diaginertia="0.117 0.117 0.018"/>
-              <geom name="left_shank_geom" type="capsule" size="0.05" fromto="0 0 -0.05 0 0 -0.29"/>
+              <geom name="left_shank_geom" contype="6" conaffinity="9" type="capsule" size="0.05" fromto="0 0 -0.05 0 0 -0.29"/>
               <body name="left_ankle_link" pos="0 0 -0.36">
                 <joint name="left_ankle_pitch" class="ankle_pitch" axis="0 1 0"/>
                 <inertial pos="0 0 0" mass="1.5" diaginertia="0.00125 0.00125 0.0016"/>
-                <geom name="left_ankle_geom" type="cylinder" size="0.035 0.04" zaxis="0 1 0"/>
+                <geom name="left_ankle_geom" contype="6" conaffinity="9" type="cylinder" size="0.035 0.04" zaxis="0 1 0"/>
                 <body name="left_foot" pos="0 0 0">
                   <joint name="left_ankle_roll" class="ankle_roll" axis="1 0 0"/>
                   <inertial pos="0 0 -0.065" mass="3.5" diaginertia="0.00729167 0.0189583 0.0247917"/>
-                  <geom name="left_sole_geom" class="sole" type="box" size="0.125 0.075 0.02" pos="0 0 -0.07"/>
+                  <geom name="left_sole_geom" contype="6" conaffinity="9" class="sole" type="box" size="0.125 0.075 0.02" pos="0 0 -0.07"/>
                   <site name="left_ankle_ft" pos="0 0 -0.03" size="0.01"/>
                   <site name="left_sole" pos="0 0 -0.09" size="0.005"/>
                 </body>
@@ -105,27 +105,27 @@
       <body name="right_hip_yaw_link" pos="0 -0.09 -0.05">
         <joint name="right_hip_yaw" class="hip_yaw" axis="0 0 1"/>
         <inertial pos="0 0 -0.03" mass="1.5" diaginertia="0.0017375 0.0017375 0.001875"/>
-        <geom name="right_hip_yaw_geom" type="cylinder" size="0.05 0.03" pos="0 0 -0.03"/>
+        <geom name="right_hip_yaw_geom" contype="10" conaffinity="5" type="cylinder" size="0.05 0.03" pos="0 0 -0.03"/>
         <body name="right_hip_roll_link" pos="0 0 -0.07">
           <joint name="right_hip_roll" class="hip_roll" axis="1 0 0"/>
           <inertial pos="0 0 0" mass="2" diaginertia="0.00333333 0.00406667 0.00406667"/>
-          <geom name="right_hip_roll_geom" type="box" size="0.06 0.05 0.05"/>
+          <geom name="right_hip_roll_geom" contype="10" conaffinity="5" type="box" size="0.06 0.05 0.05"/>
           <body name="right_thigh" pos="0 0 0">
             <joint name="right_hip_pitch" class="hip_pitch" axis="0 1 0"/>
             <inertial pos="0 0 -0.14" mass="9" diaginertia="0.108225 0.108225 0.02205"/>
-            <geom name="right_thigh_geom" type="capsule" size="0.06" fromto="0 0 -0.06 0 0 -0.3"/>
+            <geom name="right_thigh_geom" contype="10" conaffinity="5" type="capsule" size="0.06" fromto="0 0 -0.06 0 0 -0.3"/>
             <body name="right_shank" pos="0 0 -0.36">
               <joint name="right_knee" class="knee" axis="0 1 0"/>
               <inertial pos="0 0 -0.13" mass="10" diaginertia="0.117 0.117 0.018"/>
-              <geom name="right_shank_geom" type="capsule" size="0.05" fromto="0 0 -0.05 0 0 -0.29"/>
+              <geom name="right_shank_geom" contype="10" conaffinity="5" type="capsule" size="0.05" fromto="0 0 -0.05 0 0 -0.29"/>
               <body name="right_ankle_link" pos="0 0 -0.36">
                 <joint name="right_ankle_pitch" class="ankle_pitch" axis="0 1 0"/>
                 <inertial pos="0 0 0" mass="1.5" diaginertia="0.00125 0.00125 0.0016"/>
-                <geom name="right_ankle_geom" type="cylinder" size="0.035 0.04" zaxis="0 1 0"/>
+                <geom name="right_ankle_geom" contype="10" conaffinity="5" type="cylinder" size="0.035 0.04" zaxis="0 1 0"/>
                 <body name="right_foot" pos="0 0 0">
                   <joint name="right_ankle_roll" class="ankle_roll" axis="1 0 0"/>
                   <inertial pos="0 0 -0.065" mass="3.5" diaginertia="0.00729167 0.0189583 0.0247917"/>
-                  <geom name="right_sole_geom" class="sole" type="box" size="0.125 0.075 0.02" pos="0 0 -0.07"/>
+                  <geom name="right_sole_geom" contype="10" conaffinity="5" class="sole" type="box" size="0.125 0.075 0.02" pos="0 0 -0.07"/>
                   <site name="right_ankle_ft" pos="0 0 -0.03" size="0.01"/>
                   <site name="right_sole" pos="0 0 -0.09" size="0.005"/>
                 </body>

@@ -66,6 +66,11 @@ def foot_body(side: str) -> str:
     return f"{side}_foot"
 
 
+def knee_body(side: str) -> str:
+    """Name of a leg's shank body (its origin is the knee joint)."""
+    return f"{side}_shank"
+
+
 def sole_site(side: str) -> str:
     """Name of the site at the sole centre, on the sole surface."""
     return f"{side}_sole"

@@ -72,8 +72,18 @@ class WholeBodyGains:
         w_torque_xy, w_torque_z: weight of the centroidal-moment task about x, y / z, per [(N m)^2].
         com_height_kp, com_height_kd: CoM height PD, in [1/s^2] and [1/s].
         yaw_momentum_kd: ``Hdot_z = -kd H_z``, in [1/s].
-        w_swing: weight of the lifted-foot task, per [(m/s^2)^2].
+        w_swing: weight of holding the lifted foot at its start pose in the world, per [(m/s^2)^2]; 0 (the
+            default) drops the task: the lifted leg then keeps its joint posture relative to the pelvis and
+            turns with the upper body as part of the flywheel. Held in the world, the foot made the lifted
+            hip pitch run into its range as soon as the pelvis rolled (a sideways push on one foot), and the
+            whole-body layer lost the flywheel torque the balance controller asked for.
         swing_kp, swing_kd: lifted-foot PD, in [1/s^2], [1/s].
+        swing_approach_m: the lifted sole may come this much closer to the stance sole, sideways, than at
+            the start (a hard row: the legs must not pass through each other), in [m].
+        swing_clearance_m: the lifted sole's centre stays this high above the floor (a hard row), in [m].
+        swing_horizon_s: the two lifted-foot rows bound the acceleration so that ``s + s' T + s'' T^2 / 2``
+            keeps the distance ``s``, in [s].
+        swing_acc_max: largest acceleration those rows may demand, in [m/s^2].
         w_stance_rotation: weight of holding the free rotations of a line / point stance foot.
         stance_rotation_kp, stance_rotation_kd: its PD, in [1/s^2], [1/s].
         w_torso_tilt, w_torso_yaw: weights of the torso-orientation task about x, y / z (keep the tilt
@@ -106,9 +116,13 @@ class WholeBodyGains:
     com_height_kp: float = 100.0
     com_height_kd: float = 20.0
     yaw_momentum_kd: float = 5.0
-    w_swing: float = 1.0
+    w_swing: float = 0.0
     swing_kp: float = 400.0
     swing_kd: float = 40.0
+    swing_approach_m: float = 0.03
+    swing_clearance_m: float = 0.05
+    swing_horizon_s: float = 0.1
+    swing_acc_max: float = 100.0
     w_stance_rotation: float = 100.0
     stance_rotation_kp: float = 400.0
     stance_rotation_kd: float = 40.0
@@ -300,7 +314,8 @@ class _Layout:
         self.n = nv + 3 * p
         self.rows = [6 if c.kind == "area" else 5 if c.kind == "line" else 3 for c in contacts]
         self.n_eq = 6 + sum(self.rows)
-        self.n_in = 2 * self.na + 5 * p
+        self.swing_row = 2 * self.na + 5 * p  # the lifted foot's separation and clearance rows
+        self.n_in = self.swing_row + (3 if swing_side is not None else 0)
         self.A = np.zeros((self.n_eq, self.n))
         self.b = np.zeros(self.n_eq)
         self.C = np.zeros((self.n_in, self.n))
@@ -317,11 +332,11 @@ class _Layout:
         )
         block = np.kron(np.eye(p), pyramid) * force_scale
         self.C[self.na : 2 * self.na, 6:nv] = np.eye(self.na)
-        self.C[2 * self.na :, nv:] = block
+        self.C[2 * self.na : self.swing_row, nv:] = block
         lower = np.tile([-np.inf, -np.inf, -np.inf, -np.inf, 0.0], p)
         upper = np.tile([0.0, 0.0, 0.0, 0.0, gains.fz_max], p)
-        self.l[2 * self.na :] = lower
-        self.u[2 * self.na :] = upper
+        self.l[2 * self.na : self.swing_row] = lower
+        self.u[2 * self.na : self.swing_row] = upper
         self.H = np.zeros((self.n, self.n))
         self.g = np.zeros(self.n)
         self.H_flat = self.H.reshape(-1)  # 1-D views: fancy indexing on them is cheaper than ``.flat``
@@ -378,7 +393,8 @@ class _Layout:
         )  # (P, 6)
         # ---- acceleration task rows: lifted foot (6), free rotations of line (1) / point (3) stance feet,
         # torso orientation (3), flywheel consistency (2)
-        n_task = 6 if swing_side is not None else 0
+        self.with_swing_task = swing_side is not None and gains.w_swing > 0.0
+        n_task = 6 if self.with_swing_task else 0
         for c in contacts:
             n_task += 0 if c.kind == "area" else 1 if c.kind == "line" else 3
         self.torso_row = n_task
@@ -390,7 +406,7 @@ class _Layout:
         self.bt = np.zeros(n_task)
         # (weight, derivative gain, rows) of each task block, in the row order of Jt
         blocks = []
-        if swing_side is not None:
+        if self.with_swing_task:
             blocks.append((gains.w_swing, gains.swing_kd, 6))
         for c in contacts:
             if c.kind in ("line", "point"):
@@ -420,6 +436,7 @@ class WholeBodyQpBuilder:
         joint_range: ``(na, 2)`` position limits of the actuated joints in [rad] (``None``: unlimited).
         flywheel_inertia: the balance controller's flywheel inertia about world x, y, shape ``(2,)`` in
             [kg m^2] (for the flywheel-consistency task; ``None`` disables it).
+        swing_floor_z_m: height of the floor under the lifted foot, in [m].
 
     """
 
@@ -434,8 +451,10 @@ class WholeBodyQpBuilder:
         gains: WholeBodyGains,
         joint_range: np.ndarray | None = None,
         flywheel_inertia: np.ndarray | None = None,
+        swing_floor_z_m: float = 0.0,
     ) -> None:
         self.nv = nv
+        self.swing_floor_z_m = float(swing_floor_z_m)
         self.flywheel_inertia = (
             None if flywheel_inertia is None else np.asarray(flywheel_inertia, dtype=float)
         )
@@ -641,6 +660,8 @@ class WholeBodyQpBuilder:
         drift_rows: list[float] = []
         row = 0
         if swing_side is not None:
+            self._swing_rows(lay, terms, targets, swing_side)
+        if lay.with_swing_task:
             e_pos = (targets.frame_position[swing_side] - frame_position[swing_side]).tolist()
             e_rot = _orientation_error(targets.frame_rotation[swing_side], terms.frame_rotation[swing_side])
             kp = g.swing_kp
@@ -700,6 +721,45 @@ class WholeBodyQpBuilder:
         torque_map = TorqueMap(C[:na], h_j)
         return WbcProblem(H, gvec, A, b, C, lay.l, lay.u), torque_map
 
+    def _swing_rows(self, lay: _Layout, terms: DynamicsTerms, targets: WbcTargets, swing_side: str) -> None:
+        """Write the lifted leg's hard rows: its sole and knee sideways clear of the stance leg's, sole up.
+
+        Each row keeps a distance ``s`` from its limit over the horizon ``T``:
+        ``s + s' T + (n . (J qdd + drift)) T^2 / 2 >= s_min``, with ``n`` the horizontal unit vector from the
+        stance sole to the lifted sole at the start (separation: of the lifted point relative to the stance
+        leg's, ``s_min`` the start's separation less ``swing_approach_m``) or the world z axis (clearance).
+        The demanded acceleration is capped, so a violated row stays a bounded push back.
+        """
+        g = self.gains
+        stance_side = "left" if swing_side == "right" else "right"
+        pos = terms.frame_position
+        jac_all, drift_all, vel_all = terms.frame_jacobian, terms.frame_drift, terms.frame_velocity
+        start = targets.frame_position[swing_side] - targets.frame_position[stance_side]
+        n = np.array([start[0], start[1], 0.0])
+        n /= max(float(np.linalg.norm(n)), 1e-9)
+        T = g.swing_horizon_s
+        scale = 2.0 / (T * T)
+        r0 = lay.swing_row
+        C, low = lay.C, lay.l
+        pairs = [(swing_side, stance_side)]
+        knee_sw, knee_st = f"{swing_side}_knee", f"{stance_side}_knee"
+        if knee_sw in pos:
+            pairs.append((knee_sw, knee_st))
+        for i, (a, b) in enumerate(pairs):
+            s_min = float(n @ (targets.frame_position[a] - targets.frame_position[b])) - g.swing_approach_m
+            s_pred = float(n @ (pos[a] - pos[b])) + float(n @ (vel_all[a][:3] - vel_all[b][:3])) * T
+            C[r0 + i, : self.nv] = n @ (jac_all[a][:3] - jac_all[b][:3])
+            low[r0 + i] = min(scale * (s_min - s_pred), g.swing_acc_max) - float(
+                n @ (drift_all[a][:3] - drift_all[b][:3])
+            )
+        # clearance (the last row; with no knee frames the knee row stays unconstrained at -inf)
+        jac, drift, vel = jac_all[swing_side][:3], drift_all[swing_side][:3], vel_all[swing_side][:3]
+        s_up = float(pos[swing_side][2]) + float(vel[2]) * T
+        C[r0 + 2, : self.nv] = jac[2]
+        low[r0 + 2] = min(
+            scale * (self.swing_floor_z_m + g.swing_clearance_m - s_up), g.swing_acc_max
+        ) - float(drift[2])
+
 
 def _complement(axis: np.ndarray) -> np.ndarray:
     """Two unit vectors orthogonal to ``axis`` and to each other, shape ``(2, 3)``."""
@@ -727,6 +787,8 @@ class WholeBodyLayer:
         gains: task gains and weights.
         joint_range: position limits of the actuated joints, shape ``(nv - 6, 2)`` in [rad].
         flywheel_inertia: reduced-model flywheel inertia about world x, y, shape ``(2,)`` in [kg m^2].
+        knee_frames: ``{"left": frame, "right": frame}`` at the knees: with them the lifted leg's knee is
+            kept clear of the stance leg's as its sole is (``None``: the soles only).
 
     """
 
@@ -744,9 +806,12 @@ class WholeBodyLayer:
         gains: WholeBodyGains | None = None,
         joint_range: np.ndarray | None = None,
         flywheel_inertia: np.ndarray | None = None,
+        knee_frames: dict[str, str] | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
+        if knee_frames is not None:
+            frames.update({f"{side}_knee": name for side, name in knee_frames.items()})
         self.terms = TermsComputer(model, frames, joint_damping)
         self.builder = WholeBodyQpBuilder(
             model.nv,

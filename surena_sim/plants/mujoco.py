@@ -244,6 +244,7 @@ class MujocoPlant:
             gains=gains,
             joint_range=joint_range,
             flywheel_inertia=np.asarray(self.robot.flywheel_inertia_kgm2),
+            knee_frames={s: rb.knee_body(s) for s in rb.SIDES},
         )
 
     def reset(self) -> StateEstimate:
