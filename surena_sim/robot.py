@@ -66,9 +66,9 @@ def foot_body(side: str) -> str:
     return f"{side}_foot"
 
 
-def knee_body(side: str) -> str:
-    """Name of a leg's shank body (its origin is the knee joint)."""
-    return f"{side}_shank"
+def leg_root_body(side: str) -> str:
+    """Name of the body of a leg's first joint (the leg's subtree starts there)."""
+    return f"{side}_hip_yaw_link"
 
 
 def sole_site(side: str) -> str:

@@ -53,6 +53,7 @@ import numpy as np
 import pinocchio as pin
 
 from surena_sim.controller import BalanceCommand
+from surena_sim.leg_clearance import Capsule, LegClearance
 from surena_sim.state import GRAVITY_MPS2
 from surena_sim.wholebody_qp import ProxQpWorkspace, TorqueMap, WbcProblem
 
@@ -78,10 +79,11 @@ class WholeBodyGains:
             hip pitch run into its range as soon as the pelvis rolled (a sideways push on one foot), and the
             whole-body layer lost the flywheel torque the balance controller asked for.
         swing_kp, swing_kd: lifted-foot PD, in [1/s^2], [1/s].
-        swing_approach_m: the lifted sole may come this much closer to the stance sole, sideways, than at
-            the start (a hard row: the legs must not pass through each other), in [m].
+        leg_clearance_rows: how many closest pairs of leg capsules get a hard distance row each tick
+            (:mod:`surena_sim.leg_clearance`; the legs collide in the simulation).
+        leg_clearance_m: the distance those rows keep between the legs' surfaces, in [m].
         swing_clearance_m: the lifted sole's centre stays this high above the floor (a hard row), in [m].
-        swing_horizon_s: the two lifted-foot rows bound the acceleration so that ``s + s' T + s'' T^2 / 2``
+        swing_horizon_s: the lifted-leg rows bound the acceleration so that ``s + s' T + s'' T^2 / 2``
             keeps the distance ``s``, in [s].
         swing_acc_max: largest acceleration those rows may demand, in [m/s^2].
         w_stance_rotation: weight of holding the free rotations of a line / point stance foot.
@@ -119,7 +121,8 @@ class WholeBodyGains:
     w_swing: float = 0.0
     swing_kp: float = 400.0
     swing_kd: float = 40.0
-    swing_approach_m: float = 0.03
+    leg_clearance_rows: int = 4
+    leg_clearance_m: float = 0.01
     swing_clearance_m: float = 0.05
     swing_horizon_s: float = 0.1
     swing_acc_max: float = 100.0
@@ -315,7 +318,8 @@ class _Layout:
         self.rows = [6 if c.kind == "area" else 5 if c.kind == "line" else 3 for c in contacts]
         self.n_eq = 6 + sum(self.rows)
         self.swing_row = 2 * self.na + 5 * p  # the lifted foot's separation and clearance rows
-        self.n_in = self.swing_row + (3 if swing_side is not None else 0)
+        # the lifted sole's floor clearance, then the leg-clearance rows (written by WholeBodyLayer)
+        self.n_in = self.swing_row + (1 + gains.leg_clearance_rows if swing_side is not None else 0)
         self.A = np.zeros((self.n_eq, self.n))
         self.b = np.zeros(self.n_eq)
         self.C = np.zeros((self.n_in, self.n))
@@ -660,7 +664,7 @@ class WholeBodyQpBuilder:
         drift_rows: list[float] = []
         row = 0
         if swing_side is not None:
-            self._swing_rows(lay, terms, targets, swing_side)
+            self._swing_rows(lay, terms, swing_side)
         if lay.with_swing_task:
             e_pos = (targets.frame_position[swing_side] - frame_position[swing_side]).tolist()
             e_rot = _orientation_error(targets.frame_rotation[swing_side], terms.frame_rotation[swing_side])
@@ -721,44 +725,22 @@ class WholeBodyQpBuilder:
         torque_map = TorqueMap(C[:na], h_j)
         return WbcProblem(H, gvec, A, b, C, lay.l, lay.u), torque_map
 
-    def _swing_rows(self, lay: _Layout, terms: DynamicsTerms, targets: WbcTargets, swing_side: str) -> None:
-        """Write the lifted leg's hard rows: its sole and knee sideways clear of the stance leg's, sole up.
+    def _swing_rows(self, lay: _Layout, terms: DynamicsTerms, swing_side: str) -> None:
+        """Write the lifted sole's floor-clearance row (the first of the lifted leg's rows).
 
-        Each row keeps a distance ``s`` from its limit over the horizon ``T``:
-        ``s + s' T + (n . (J qdd + drift)) T^2 / 2 >= s_min``, with ``n`` the horizontal unit vector from the
-        stance sole to the lifted sole at the start (separation: of the lifted point relative to the stance
-        leg's, ``s_min`` the start's separation less ``swing_approach_m``) or the world z axis (clearance).
-        The demanded acceleration is capped, so a violated row stays a bounded push back.
+        ``z + z' T + (J_z qdd + drift_z) T^2 / 2 >= floor + swing_clearance_m`` over ``T =
+        swing_horizon_s``, the demanded acceleration capped at ``swing_acc_max``. The rows after it (the leg
+        clearance, :mod:`surena_sim.leg_clearance`) are written by :class:`WholeBodyLayer`.
         """
         g = self.gains
-        stance_side = "left" if swing_side == "right" else "right"
-        pos = terms.frame_position
-        jac_all, drift_all, vel_all = terms.frame_jacobian, terms.frame_drift, terms.frame_velocity
-        start = targets.frame_position[swing_side] - targets.frame_position[stance_side]
-        n = np.array([start[0], start[1], 0.0])
-        n /= max(float(np.linalg.norm(n)), 1e-9)
+        jac = terms.frame_jacobian[swing_side]
+        vel = terms.frame_velocity[swing_side]
         T = g.swing_horizon_s
-        scale = 2.0 / (T * T)
+        s_up = float(terms.frame_position[swing_side][2]) + float(vel[2]) * T
         r0 = lay.swing_row
-        C, low = lay.C, lay.l
-        pairs = [(swing_side, stance_side)]
-        knee_sw, knee_st = f"{swing_side}_knee", f"{stance_side}_knee"
-        if knee_sw in pos:
-            pairs.append((knee_sw, knee_st))
-        for i, (a, b) in enumerate(pairs):
-            s_min = float(n @ (targets.frame_position[a] - targets.frame_position[b])) - g.swing_approach_m
-            s_pred = float(n @ (pos[a] - pos[b])) + float(n @ (vel_all[a][:3] - vel_all[b][:3])) * T
-            C[r0 + i, : self.nv] = n @ (jac_all[a][:3] - jac_all[b][:3])
-            low[r0 + i] = min(scale * (s_min - s_pred), g.swing_acc_max) - float(
-                n @ (drift_all[a][:3] - drift_all[b][:3])
-            )
-        # clearance (the last row; with no knee frames the knee row stays unconstrained at -inf)
-        jac, drift, vel = jac_all[swing_side][:3], drift_all[swing_side][:3], vel_all[swing_side][:3]
-        s_up = float(pos[swing_side][2]) + float(vel[2]) * T
-        C[r0 + 2, : self.nv] = jac[2]
-        low[r0 + 2] = min(
-            scale * (self.swing_floor_z_m + g.swing_clearance_m - s_up), g.swing_acc_max
-        ) - float(drift[2])
+        lay.C[r0, : self.nv] = jac[2]
+        demand = 2.0 / (T * T) * (self.swing_floor_z_m + g.swing_clearance_m - s_up)
+        lay.l[r0] = min(demand, g.swing_acc_max) - float(terms.frame_drift[swing_side][2])
 
 
 def _complement(axis: np.ndarray) -> np.ndarray:
@@ -787,8 +769,8 @@ class WholeBodyLayer:
         gains: task gains and weights.
         joint_range: position limits of the actuated joints, shape ``(nv - 6, 2)`` in [rad].
         flywheel_inertia: reduced-model flywheel inertia about world x, y, shape ``(2,)`` in [kg m^2].
-        knee_frames: ``{"left": frame, "right": frame}`` at the knees: with them the lifted leg's knee is
-            kept clear of the stance leg's as its sole is (``None``: the soles only).
+        leg_capsules: per side the leg's collision capsules (:func:`surena_sim.leg_clearance.leg_capsules`):
+            with them the lifted leg is kept clear of the stance leg (``None``: no such rows).
 
     """
 
@@ -806,12 +788,23 @@ class WholeBodyLayer:
         gains: WholeBodyGains | None = None,
         joint_range: np.ndarray | None = None,
         flywheel_inertia: np.ndarray | None = None,
-        knee_frames: dict[str, str] | None = None,
+        leg_capsules: dict[str, tuple[Capsule, ...]] | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
-        if knee_frames is not None:
-            frames.update({f"{side}_knee": name for side, name in knee_frames.items()})
+        g = self.gains
+        self.leg_clearance = (
+            None
+            if leg_capsules is None or g.leg_clearance_rows <= 0
+            else LegClearance(
+                model,
+                leg_capsules,
+                rows=g.leg_clearance_rows,
+                min_distance_m=g.leg_clearance_m,
+                horizon_s=g.swing_horizon_s,
+                acc_max=g.swing_acc_max,
+            )
+        )
         self.terms = TermsComputer(model, frames, joint_damping)
         self.builder = WholeBodyQpBuilder(
             model.nv,
@@ -866,6 +859,11 @@ class WholeBodyLayer:
         problem, torque_map = self.builder.build(
             terms, v, q, contacts, command, self.targets, angular_momentum, swing_side
         )
+        if swing_side is not None:
+            r0 = self.builder.layout(contacts, swing_side).swing_row + 1
+            rows = slice(r0, r0 + self.gains.leg_clearance_rows)
+            if self.leg_clearance is not None:
+                self.leg_clearance.write(self.terms.data, v, swing_side, problem.C[rows], problem.l[rows])
         self.last_terms_us = (built - start) * 1e6
         self.last_build_us = (time.perf_counter() - built) * 1e6
         self.last_problem = problem

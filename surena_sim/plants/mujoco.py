@@ -58,6 +58,7 @@ from surena_sim.estimate import StateEstimator
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
+from surena_sim.leg_clearance import leg_capsules
 from surena_sim.plants.base import PlantSample
 from surena_sim.scenario import Push, Scenario, active_pushes
 from surena_sim.scene import Scene, build_scene
@@ -244,7 +245,7 @@ class MujocoPlant:
             gains=gains,
             joint_range=joint_range,
             flywheel_inertia=np.asarray(self.robot.flywheel_inertia_kgm2),
-            knee_frames={s: rb.knee_body(s) for s in rb.SIDES},
+            leg_capsules={s: leg_capsules(m, rb.leg_root_body(s)) for s in rb.SIDES},
         )
 
     def reset(self) -> StateEstimate:

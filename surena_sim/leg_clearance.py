@@ -1,0 +1,225 @@
+"""Keeping the lifted leg clear of the stance leg: capsules on both legs, distance rows for the whole-body QP.
+
+The legs collide with each other in the simulation (``models/surena3.xml``), as a real robot's do. On one foot
+the whole-body layer lets the lifted leg turn with the pelvis (it is part of the upper body's flywheel), and
+a sideways push towards the lifted leg turns it towards the stance leg. These rows keep the two apart.
+
+Each leg's collision geometry is approximated by capsules (a segment and a radius) in its bodies' frames
+(:func:`leg_capsules`, from the MuJoCo model: capsules and cylinders as they are, a box as two capsules on
+its two long edges (radius its smallest half-size), a sphere as a point, any other shape as its
+bounding sphere). Every tick :class:`LegClearance` takes the ``rows`` closest pairs (lifted capsule,
+stance capsule), with ``d`` the distance between the surfaces and ``n`` the unit vector between the closest
+points, and bounds ``d + d' T + d'' T^2 / 2 >= d_min`` with
+``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``;
+pairs farther apart than ``activation_m`` get no bound. The demanded acceleration is capped, so an already
+violated row is a bounded push apart, not an infeasible problem.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class Capsule(NamedTuple):
+    """A segment with a radius, fixed in a body's frame."""
+
+    frame: str
+    """Body (Pinocchio frame) name."""
+    p0_in_body: np.ndarray
+    """First end of the segment in the body frame, shape ``(3,)`` in [m]."""
+    p1_in_body: np.ndarray
+    """Second end, shape ``(3,)`` in [m] (equal to the first for a sphere)."""
+    radius_m: float
+    """Radius, in [m]."""
+
+
+def _depth_below(model: mujoco.MjModel, body: int, root: int) -> int | None:
+    """How many bodies ``body`` lies below ``root`` (0: it is ``root``), or ``None`` if not below it."""
+    depth = 0
+    while body > 0:
+        if body == root:
+            return depth
+        body = int(model.body_parentid[body])
+        depth += 1
+    return None
+
+
+def leg_capsules(model: mujoco.MjModel, leg_root_body: str, skip_depth: int = 2) -> tuple[Capsule, ...]:
+    """Capsules of every colliding geom of the leg whose first body is ``leg_root_body``.
+
+    Args:
+        model: the MuJoCo model of the robot.
+        leg_root_body: the body of the leg's first joint (e.g. ``left_hip_yaw_link``).
+        skip_depth: geoms on the first ``skip_depth`` bodies of the leg (the hip links, which move with the
+            pelvis and never reach the other leg) are left out.
+
+    Returns:
+        One :class:`Capsule` per geom with a nonzero ``contype`` or ``conaffinity``, in its body's frame.
+
+    """
+    root = model.body(leg_root_body).id
+    out = []
+    for g in range(model.ngeom):
+        body = int(model.geom_bodyid[g])
+        depth = _depth_below(model, body, root)
+        if depth is None or depth < skip_depth or not (model.geom_contype[g] or model.geom_conaffinity[g]):
+            continue
+        pos = model.geom_pos[g].copy()
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
+        rot = rot.reshape(3, 3)
+        size = model.geom_size[g]
+        kind = int(model.geom_type[g])
+        if kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+            half, radius = float(size[1]), float(size[0])
+            axis = rot[:, 2]
+        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+            # two capsules along the longest axis on the two long edges, radius the smallest half-size:
+            # they cover the box's outline, which another leg's convex geometry reaches first
+            order = np.argsort(size)[::-1]
+            radius = float(size[order[2]])
+            half = max(float(size[order[0]]) - radius, 0.0)
+            axis = rot[:, order[0]]
+            offset = max(float(size[order[1]]) - radius, 0.0) * rot[:, order[1]]
+            name = model.body(body).name
+            for side in (offset, -offset):
+                out.append(Capsule(name, pos + side - half * axis, pos + side + half * axis, radius))
+            continue
+        elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            half, radius, axis = 0.0, float(size[0]), np.zeros(3)
+        else:
+            half, radius, axis = 0.0, float(model.geom_rbound[g]), np.zeros(3)
+        out.append(Capsule(model.body(body).name, pos - half * axis, pos + half * axis, radius))
+    return tuple(out)
+
+
+def closest_points(
+    a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Closest points of segment pairs ``[a0, a1]`` and ``[b0, b1]``, each array of shape ``(K, 3)``.
+
+    Returns ``(pa, pb)``, shape ``(K, 3)`` each (the standard clamped solution; degenerate segments are
+    points).
+    """
+    d1, d2, r = a1 - a0, b1 - b0, a0 - b0
+    a = np.einsum("ij,ij->i", d1, d1)
+    e = np.einsum("ij,ij->i", d2, d2)
+    f = np.einsum("ij,ij->i", d2, r)
+    c = np.einsum("ij,ij->i", d1, r)
+    b = np.einsum("ij,ij->i", d1, d2)
+    eps = 1e-12
+    denom = a * e - b * b
+    s = np.where(denom > eps, np.clip((b * f - c * e) / np.maximum(denom, eps), 0.0, 1.0), 0.0)
+    s = np.where(a > eps, s, 0.0)
+    t = np.where(e > eps, (b * s + f) / np.maximum(e, eps), 0.0)
+    # t outside [0, 1]: clamp it and recompute s
+    t_clamped = np.clip(t, 0.0, 1.0)
+    s_again = np.where(a > eps, np.clip((t_clamped * b - c) / np.maximum(a, eps), 0.0, 1.0), 0.0)
+    s = np.where((t < 0.0) | (t > 1.0), s_again, s)
+    t = t_clamped
+    return a0 + d1 * s[:, None], b0 + d2 * t[:, None]
+
+
+class LegClearance:
+    """Distance rows between the lifted leg's capsules and the stance leg's (see the module docstring).
+
+    Args:
+        model: the Pinocchio model (body frames named as in the MJCF).
+        capsules: per side (``"left"``, ``"right"``) the leg's capsules.
+        rows: how many closest pairs get a row each tick.
+        min_distance_m: the surfaces are kept this far apart, in [m].
+        activation_m: pairs farther apart than this get no bound, in [m].
+        horizon_s: the rows' horizon ``T``, in [s].
+        acc_max: largest separating acceleration a row may demand, in [m/s^2].
+
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        capsules: dict[str, tuple[Capsule, ...]],
+        rows: int = 3,
+        min_distance_m: float = 0.01,
+        activation_m: float = 0.1,
+        horizon_s: float = 0.1,
+        acc_max: float = 100.0,
+    ) -> None:
+        self.model = model
+        self.rows = int(rows)
+        self.min_distance_m = float(min_distance_m)
+        self.activation_m = float(activation_m)
+        self.horizon_s = float(horizon_s)
+        self.acc_max = float(acc_max)
+        self._caps = {}
+        for side, caps in capsules.items():
+            ids = [int(model.getFrameId(c.frame)) for c in caps]
+            if any(i >= model.nframes for i in ids):
+                raise ValueError(f"leg capsule frames not in the Pinocchio model: {[c.frame for c in caps]}")
+            p0 = np.array([c.p0_in_body for c in caps])
+            p1 = np.array([c.p1_in_body for c in caps])
+            radius = np.array([c.radius_m for c in caps])
+            self._caps[side] = (ids, p0, p1, radius)
+        self.last_min_distance_m = np.inf
+
+    def _world(self, data: pin.Data, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        ids, p0, p1, radius = self._caps[side]
+        rot = np.array([data.oMf[i].rotation for i in ids])  # (n, 3, 3)
+        pos = np.array([data.oMf[i].translation for i in ids])
+        w0 = pos + np.einsum("nij,nj->ni", rot, p0)
+        w1 = pos + np.einsum("nij,nj->ni", rot, p1)
+        return ids, w0, w1, radius
+
+    def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
+        """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.
+
+        ``data`` holds the kinematics, Jacobians and zero-acceleration drift of this tick (after
+        ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
+        """
+        stance_side = "left" if swing_side == "right" else "right"
+        ia, a0, a1, ra = self._world(data, swing_side)
+        ib, b0, b1, rb = self._world(data, stance_side)
+        na, nb = len(ia), len(ib)
+        ii, jj = np.meshgrid(np.arange(na), np.arange(nb), indexing="ij")
+        ii, jj = ii.ravel(), jj.ravel()
+        pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
+        gap = pa - pb
+        centre = np.linalg.norm(gap, axis=1)
+        dist = centre - ra[ii] - rb[jj]
+        self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
+        order = np.argsort(dist)[: self.rows]
+        nv = self.model.nv
+        T = self.horizon_s
+        scale = 2.0 / (T * T)
+        model = self.model
+        for k in range(self.rows):
+            C[k, :nv] = 0.0
+            lower[k] = -np.inf
+            if k >= len(order):
+                continue
+            p = int(order[k])
+            if dist[p] > self.activation_m:
+                continue
+            n = gap[p] / max(float(centre[p]), 1e-9)
+            row = np.zeros(nv)
+            rate = 0.0
+            drift = 0.0
+            for fid, point, sign in ((ia[int(ii[p])], pa[p], 1.0), (ib[int(jj[p])], pb[p], -1.0)):
+                jac = pin.getFrameJacobian(model, data, fid, _LWA)
+                acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
+                r = point - data.oMf[fid].translation
+                j_lin, j_ang = jac[:3], jac[3:]
+                omega = j_ang @ v
+                # point Jacobian: J_lin - skew(r) J_ang, so n . J_p = n J_lin + (r x n) . J_ang
+                row += sign * (n @ j_lin + np.cross(r, n) @ j_ang)
+                vel = j_lin @ v + np.cross(omega, r)
+                a_p = acc.linear + np.cross(acc.angular, r) + np.cross(omega, np.cross(omega, r))
+                rate += sign * float(n @ vel)
+                drift += sign * float(n @ a_p)
+            C[k, :nv] = row
+            lower[k] = min(scale * (self.min_distance_m - dist[p] - rate * T), self.acc_max) - drift
