@@ -126,6 +126,19 @@ def closest_points(
     return a0 + d1 * s[:, None], b0 + d2 * t[:, None]
 
 
+class PairTerms(NamedTuple):
+    """One capsule pair's distance and its derivatives' terms this tick."""
+
+    distance_m: float
+    """Distance between the two surfaces, in [m] (< 0: overlapping)."""
+    row: np.ndarray
+    """``n . (J_a - J_b)``: the distance's acceleration per ``qdd``, shape ``(nv,)``."""
+    rate_mps: float
+    """The distance's rate ``n . (v_a - v_b)``, in [m/s]."""
+    drift_mps2: float
+    """The distance's acceleration at ``qdd = 0`` (the normal's turn neglected), in [m/s^2]."""
+
+
 class LegClearance:
     """Distance rows between the lifted leg's capsules and the stance leg's (see the module docstring).
 
@@ -175,8 +188,8 @@ class LegClearance:
         w1 = pos + np.einsum("nij,nj->ni", rot, p1)
         return ids, w0, w1, radius
 
-    def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
-        """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.
+    def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
+        """Return the ``rows`` closest (lifted, stance) capsule pairs within ``activation_m``, closest first.
 
         ``data`` holds the kinematics, Jacobians and zero-acceleration drift of this tick (after
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
@@ -184,29 +197,20 @@ class LegClearance:
         stance_side = "left" if swing_side == "right" else "right"
         ia, a0, a1, ra = self._world(data, swing_side)
         ib, b0, b1, rb = self._world(data, stance_side)
-        na, nb = len(ia), len(ib)
-        ii, jj = np.meshgrid(np.arange(na), np.arange(nb), indexing="ij")
+        ii, jj = np.meshgrid(np.arange(len(ia)), np.arange(len(ib)), indexing="ij")
         ii, jj = ii.ravel(), jj.ravel()
         pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
         gap = pa - pb
         centre = np.linalg.norm(gap, axis=1)
         dist = centre - ra[ii] - rb[jj]
         self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
-        order = np.argsort(dist)[: self.rows]
-        nv = self.model.nv
-        T = self.horizon_s
-        scale = 2.0 / (T * T)
         model = self.model
-        for k in range(self.rows):
-            C[k, :nv] = 0.0
-            lower[k] = -np.inf
-            if k >= len(order):
-                continue
-            p = int(order[k])
+        out = []
+        for p in np.argsort(dist)[: self.rows].tolist():
             if dist[p] > self.activation_m:
-                continue
+                break
             n = gap[p] / max(float(centre[p]), 1e-9)
-            row = np.zeros(nv)
+            row = np.zeros(model.nv)
             rate = 0.0
             drift = 0.0
             for fid, point, sign in ((ia[int(ii[p])], pa[p], 1.0), (ib[int(jj[p])], pb[p], -1.0)):
@@ -221,5 +225,20 @@ class LegClearance:
                 a_p = acc.linear + np.cross(acc.angular, r) + np.cross(omega, np.cross(omega, r))
                 rate += sign * float(n @ vel)
                 drift += sign * float(n @ a_p)
-            C[k, :nv] = row
-            lower[k] = min(scale * (self.min_distance_m - dist[p] - rate * T), self.acc_max) - drift
+            out.append(PairTerms(float(dist[p]), row, rate, drift))
+        return out
+
+    def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
+        """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.
+
+        Rows beyond the pairs within ``activation_m`` are left free (zero row, ``-inf`` bound).
+        """
+        nv = self.model.nv
+        T = self.horizon_s
+        scale = 2.0 / (T * T)
+        C[:, :nv] = 0.0
+        lower[:] = -np.inf
+        for k, pair in enumerate(self.closest_pairs(data, v, swing_side)):
+            C[k, :nv] = pair.row
+            demand = scale * (self.min_distance_m - pair.distance_m - pair.rate_mps * T)
+            lower[k] = min(demand, self.acc_max) - pair.drift_mps2

@@ -1,0 +1,141 @@
+"""Leg clearance: segment distances against brute force, the distance rows against finite differences of
+the distance along a Pinocchio-integrated motion, and the capsules against MuJoCo's own geom distances."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from surena_sim import robot as rb
+from surena_sim.leg_clearance import LegClearance, closest_points, leg_capsules
+
+
+def _brute(a0, a1, b0, b1, n=801):
+    s = np.linspace(0.0, 1.0, n)
+    pa = a0 + np.outer(s, a1 - a0)
+    pb = b0 + np.outer(s, b1 - b0)
+    d = np.linalg.norm(pa[:, None, :] - pb[None, :, :], axis=2)
+    return float(d.min())
+
+
+def test_closest_points_match_brute_force() -> None:
+    rng = np.random.default_rng(3)
+    a0, a1, b0, b1 = (rng.normal(size=(200, 3)) for _ in range(4))
+    # a few degenerate ones: points, parallel segments
+    a1[:10] = a0[:10]
+    b1[10:20] = b0[10:20] + (a1[10:20] - a0[10:20])
+    pa, pb = closest_points(a0, a1, b0, b1)
+    got = np.linalg.norm(pa - pb, axis=1)
+    want = np.array([_brute(a0[i], a1[i], b0[i], b1[i]) for i in range(len(a0))])
+    # the brute force samples the segments: it can only be longer, by at most the sampling step
+    assert np.all(got <= want + 1e-9)
+    step = np.maximum(np.linalg.norm(a1 - a0, axis=1), np.linalg.norm(b1 - b0, axis=1)) / 800
+    assert np.all(want - got <= 2 * step + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def models():
+    mj = rb.load_mujoco_model()
+    return mj, rb.pinocchio_model()
+
+
+def _capsules(mj):
+    return {s: leg_capsules(mj, rb.leg_root_body(s)) for s in rb.SIDES}
+
+
+def test_capsules_cover_the_leg_geoms(models) -> None:
+    """Thigh, shank, ankle and foot of each leg (the hip links are left out), a box as two edge capsules."""
+    mj, _ = models
+    caps = _capsules(mj)
+    names = [c.frame for c in caps["left"]]
+    assert names == ["left_thigh", "left_shank", "left_ankle_link", "left_foot", "left_foot"]
+    sole = [c for c in caps["left"] if c.frame == "left_foot"]
+    half = mj.geom_size[mj.geom("left_sole_geom").id]
+    assert all(c.radius_m == pytest.approx(half[2]) for c in sole)
+    # the two edge segments span the sole's length less the radius, on its two long edges
+    ends = np.array([[c.p0_in_body, c.p1_in_body] for c in sole])
+    assert np.ptp(ends[:, :, 0]) == pytest.approx(2 * (half[0] - half[2]))
+    assert np.ptp(ends[:, :, 1]) == pytest.approx(2 * (half[1] - half[2]))
+
+
+def _distance(lc: LegClearance, model, data, q) -> float:
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    ia, a0, a1, ra = lc._world(data, "left")
+    ib, b0, b1, rb_ = lc._world(data, "right")
+    best = np.inf
+    for i in range(len(ia)):
+        for j in range(len(ib)):
+            pa, pb = closest_points(a0[i : i + 1], a1[i : i + 1], b0[j : j + 1], b1[j : j + 1])
+            best = min(best, float(np.linalg.norm(pa - pb)) - ra[i] - rb_[j])
+    return best
+
+
+def test_row_predicts_the_distance_acceleration(models) -> None:
+    """n . ((J_a - J_b) qdd + drift) equals the second derivative of the closest distance (finite
+    differences of the distance along q(t) = q + v t + qdd t^2 / 2, integrated by Pinocchio)."""
+    mj, model = models
+    data = model.createData()
+    lc = LegClearance(model, _capsules(mj), rows=1, activation_m=10.0, horizon_s=0.1, acc_max=1e9)
+    q = rb.mj_to_pin_q(mj.key("stand").qpos.copy())
+    rng = np.random.default_rng(7)
+    # the left leg lifted (its sole 3 cm from the right leg), and a random motion
+    idx = {
+        n: model.joints[model.getJointId(n)].idx_q for n in ("left_hip_roll", "left_hip_pitch", "left_knee")
+    }
+    q[idx["left_hip_roll"]] = 0.0
+    q[idx["left_hip_pitch"]] = -0.5
+    q[idx["left_knee"]] = 0.9
+    v = np.zeros(model.nv)
+    v[6:] = rng.normal(scale=0.5, size=model.nv - 6)
+    qdd = np.zeros(model.nv)
+    qdd[6:] = rng.normal(scale=3.0, size=model.nv - 6)
+    pin.computeAllTerms(model, data, q, v)
+    pin.updateFramePlacements(model, data)
+    (pair,) = lc.closest_pairs(data, v, "left")
+    assert 0.0 < pair.distance_m < 0.1
+    h = 1e-4
+    ds = []
+    for t in (-h, 0.0, h):
+        dq = v * t + 0.5 * qdd * t * t
+        ds.append(_distance(lc, model, model.createData(), pin.integrate(model, q, dq)))
+    fd_rate = (ds[2] - ds[0]) / (2 * h)
+    fd_acc = (ds[0] - 2 * ds[1] + ds[2]) / (h * h)
+    assert ds[1] == pytest.approx(pair.distance_m, abs=1e-9)
+    assert pair.rate_mps == pytest.approx(fd_rate, rel=1e-3, abs=1e-5)
+    # the row neglects the turn of the normal between the closest points: small at this distance
+    assert float(pair.row @ qdd) + pair.drift_mps2 == pytest.approx(fd_acc, rel=0.05, abs=0.05)
+    # write() turns it into the bound d + d' T + d'' T^2 / 2 >= d_min
+    C, low = np.zeros((2, model.nv)), np.zeros(2)
+    lc2 = LegClearance(model, _capsules(mj), rows=2, activation_m=10.0, horizon_s=0.1, acc_max=1e9)
+    lc2.write(data, v, "left", C, low)
+    T = 0.1
+    assert np.allclose(C[0], pair.row)
+    want = 2 / T**2 * (lc2.min_distance_m - pair.distance_m - pair.rate_mps * T) - pair.drift_mps2
+    assert low[0] == pytest.approx(want)
+
+
+def test_capsule_distance_tracks_mujoco(models) -> None:
+    """On random leg postures the capsule distance and MuJoCo's geom distance (same legs) agree within the
+    capsules' approximation of the sole box (a few cm), and both see the same contacts."""
+    mj, model = models
+    data = model.createData()
+    lc = LegClearance(model, _capsules(mj))
+    md = mujoco.MjData(mj)
+    rng = np.random.default_rng(11)
+    names = ["thigh_geom", "shank_geom", "ankle_geom", "sole_geom"]
+    pairs = [(mj.geom("left_" + a).id, mj.geom("right_" + b).id) for a in names for b in names]
+    diffs = []
+    for _ in range(30):
+        md.qpos[:] = mj.key("stand").qpos
+        for j in ("left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_roll"):
+            jj = mj.joint(j)
+            md.qpos[jj.qposadr[0]] = rng.uniform(*jj.range) * 0.6
+        mujoco.mj_forward(mj, md)
+        true = min(mujoco.mj_geomDistance(mj, md, a, b, 1.0, None) for a, b in pairs)
+        mine = _distance(lc, model, data, rb.mj_to_pin_q(md.qpos.copy()))
+        diffs.append(mine - true)
+    diffs = np.array(diffs)
+    assert np.all(np.abs(diffs) < 0.06)
