@@ -15,16 +15,20 @@ Every control tick (1 kHz by default) it
    - inequalities: the joint torques ``tau = M_j qdd + h_j - G_j f`` inside the actuators' ``ctrlrange``,
      the joint accelerations that keep ``q + v T + qdd T^2 / 2`` inside the joint range, a linearised
      friction pyramid per point, ``fz >= 0`` per point (so each contact's CoP lies in its own support
-     polygon);
+     polygon); on one foot, the lifted sole above the floor and the lifted leg clear of the stance leg
+     (:mod:`surena_sim.leg_clearance`: the legs collide in the simulation);
    - cost: the centroidal wrench from the balance command (the ground reaction force pointing from the CMP
      to the CoM with the CoM height held by a PD, and an angular-momentum rate equal to the commanded
-     flywheel torque, ``Hdot_z`` damping the yaw momentum), the lifted foot held in place, the free rotations
+     flywheel torque, ``Hdot_z`` damping the yaw momentum), the free rotations
      of a line / point stance foot held at their start, a tiny torso-upright task, posture regularisation,
      and a flywheel-consistency task: the torso's angular acceleration about x, y equal to ``Hdot_ref / I``
      plus a rate feedback towards ``H / I`` (``I`` the balance controller's flywheel inertia). Without it
      the QP makes the momentum mostly by pitching the torso about the hip, an effective inertia of ~5 kg m^2
      against the 11 of the reduced model, and the torso turns 2-3x faster than the controller plans; with it
-     the pelvis, arms and lifted leg make up the rest (~9-10 kg m^2 measured);
+     the pelvis, arms and lifted leg make up the rest (~9-10 kg m^2 measured). The lifted leg has no task of
+     its own (``w_swing = 0``): it keeps its joint posture and turns with the pelvis, a part of the flywheel;
+     held at its start pose in the world it drove the lifted hip into its range as soon as the pelvis
+     rolled, and a sideways push on one foot lost the flywheel torque it asked for;
 
    The centroidal wrench is written on the contact forces: with the floating-base rows as equalities, the
    wrench of ``f`` about the CoM equals ``Ag qdd + dAg v`` (centroidal dynamics without a push), so this is
