@@ -15,16 +15,20 @@ Every control tick (1 kHz by default) it
    - inequalities: the joint torques ``tau = M_j qdd + h_j - G_j f`` inside the actuators' ``ctrlrange``,
      the joint accelerations that keep ``q + v T + qdd T^2 / 2`` inside the joint range, a linearised
      friction pyramid per point, ``fz >= 0`` per point (so each contact's CoP lies in its own support
-     polygon);
+     polygon); on one foot, the lifted sole above the floor and the lifted leg clear of the stance leg
+     (:mod:`surena_sim.leg_clearance`: the legs collide in the simulation);
    - cost: the centroidal wrench from the balance command (the ground reaction force pointing from the CMP
      to the CoM with the CoM height held by a PD, and an angular-momentum rate equal to the commanded
-     flywheel torque, ``Hdot_z`` damping the yaw momentum), the lifted foot held in place, the free rotations
+     flywheel torque, ``Hdot_z`` damping the yaw momentum), the free rotations
      of a line / point stance foot held at their start, a tiny torso-upright task, posture regularisation,
      and a flywheel-consistency task: the torso's angular acceleration about x, y equal to ``Hdot_ref / I``
      plus a rate feedback towards ``H / I`` (``I`` the balance controller's flywheel inertia). Without it
      the QP makes the momentum mostly by pitching the torso about the hip, an effective inertia of ~5 kg m^2
      against the 11 of the reduced model, and the torso turns 2-3x faster than the controller plans; with it
-     the pelvis, arms and lifted leg make up the rest (~9-10 kg m^2 measured);
+     the pelvis, arms and lifted leg make up the rest (~9-10 kg m^2 measured). The lifted leg has no task of
+     its own (``w_swing = 0``): it keeps its joint posture and turns with the pelvis, a part of the flywheel;
+     held at its start pose in the world it drove the lifted hip into its range as soon as the pelvis
+     rolled, and a sideways push on one foot lost the flywheel torque it asked for;
 
    The centroidal wrench is written on the contact forces: with the floating-base rows as equalities, the
    wrench of ``f`` about the CoM equals ``Ag qdd + dAg v`` (centroidal dynamics without a push), so this is
@@ -53,6 +57,7 @@ import numpy as np
 import pinocchio as pin
 
 from surena_sim.controller import BalanceCommand
+from surena_sim.leg_clearance import Capsule, LegClearance
 from surena_sim.state import GRAVITY_MPS2
 from surena_sim.wholebody_qp import ProxQpWorkspace, TorqueMap, WbcProblem
 
@@ -72,8 +77,19 @@ class WholeBodyGains:
         w_torque_xy, w_torque_z: weight of the centroidal-moment task about x, y / z, per [(N m)^2].
         com_height_kp, com_height_kd: CoM height PD, in [1/s^2] and [1/s].
         yaw_momentum_kd: ``Hdot_z = -kd H_z``, in [1/s].
-        w_swing: weight of the lifted-foot task, per [(m/s^2)^2].
+        w_swing: weight of holding the lifted foot at its start pose in the world, per [(m/s^2)^2]; 0 (the
+            default) drops the task: the lifted leg then keeps its joint posture relative to the pelvis and
+            turns with the upper body as part of the flywheel. Held in the world, the foot made the lifted
+            hip pitch run into its range as soon as the pelvis rolled (a sideways push on one foot), and the
+            whole-body layer lost the flywheel torque the balance controller asked for.
         swing_kp, swing_kd: lifted-foot PD, in [1/s^2], [1/s].
+        leg_clearance_rows: how many closest pairs of leg capsules get a hard distance row each tick
+            (:mod:`surena_sim.leg_clearance`; the legs collide in the simulation).
+        leg_clearance_m: the distance those rows keep between the legs' surfaces, in [m].
+        swing_clearance_m: the lifted sole's centre stays this high above the floor (a hard row), in [m].
+        swing_horizon_s: the lifted-leg rows bound the acceleration so that ``s + s' T + s'' T^2 / 2``
+            keeps the distance ``s``, in [s].
+        swing_acc_max: largest acceleration those rows may demand, in [m/s^2].
         w_stance_rotation: weight of holding the free rotations of a line / point stance foot.
         stance_rotation_kp, stance_rotation_kd: its PD, in [1/s^2], [1/s].
         w_torso_tilt, w_torso_yaw: weights of the torso-orientation task about x, y / z (keep the tilt
@@ -106,9 +122,14 @@ class WholeBodyGains:
     com_height_kp: float = 100.0
     com_height_kd: float = 20.0
     yaw_momentum_kd: float = 5.0
-    w_swing: float = 1.0
+    w_swing: float = 0.0
     swing_kp: float = 400.0
     swing_kd: float = 40.0
+    leg_clearance_rows: int = 4
+    leg_clearance_m: float = 0.01
+    swing_clearance_m: float = 0.05
+    swing_horizon_s: float = 0.1
+    swing_acc_max: float = 100.0
     w_stance_rotation: float = 100.0
     stance_rotation_kp: float = 400.0
     stance_rotation_kd: float = 40.0
@@ -300,7 +321,9 @@ class _Layout:
         self.n = nv + 3 * p
         self.rows = [6 if c.kind == "area" else 5 if c.kind == "line" else 3 for c in contacts]
         self.n_eq = 6 + sum(self.rows)
-        self.n_in = 2 * self.na + 5 * p
+        self.swing_row = 2 * self.na + 5 * p  # the lifted foot's separation and clearance rows
+        # the lifted sole's floor clearance, then the leg-clearance rows (written by WholeBodyLayer)
+        self.n_in = self.swing_row + (1 + gains.leg_clearance_rows if swing_side is not None else 0)
         self.A = np.zeros((self.n_eq, self.n))
         self.b = np.zeros(self.n_eq)
         self.C = np.zeros((self.n_in, self.n))
@@ -317,11 +340,11 @@ class _Layout:
         )
         block = np.kron(np.eye(p), pyramid) * force_scale
         self.C[self.na : 2 * self.na, 6:nv] = np.eye(self.na)
-        self.C[2 * self.na :, nv:] = block
+        self.C[2 * self.na : self.swing_row, nv:] = block
         lower = np.tile([-np.inf, -np.inf, -np.inf, -np.inf, 0.0], p)
         upper = np.tile([0.0, 0.0, 0.0, 0.0, gains.fz_max], p)
-        self.l[2 * self.na :] = lower
-        self.u[2 * self.na :] = upper
+        self.l[2 * self.na : self.swing_row] = lower
+        self.u[2 * self.na : self.swing_row] = upper
         self.H = np.zeros((self.n, self.n))
         self.g = np.zeros(self.n)
         self.H_flat = self.H.reshape(-1)  # 1-D views: fancy indexing on them is cheaper than ``.flat``
@@ -378,7 +401,8 @@ class _Layout:
         )  # (P, 6)
         # ---- acceleration task rows: lifted foot (6), free rotations of line (1) / point (3) stance feet,
         # torso orientation (3), flywheel consistency (2)
-        n_task = 6 if swing_side is not None else 0
+        self.with_swing_task = swing_side is not None and gains.w_swing > 0.0
+        n_task = 6 if self.with_swing_task else 0
         for c in contacts:
             n_task += 0 if c.kind == "area" else 1 if c.kind == "line" else 3
         self.torso_row = n_task
@@ -390,7 +414,7 @@ class _Layout:
         self.bt = np.zeros(n_task)
         # (weight, derivative gain, rows) of each task block, in the row order of Jt
         blocks = []
-        if swing_side is not None:
+        if self.with_swing_task:
             blocks.append((gains.w_swing, gains.swing_kd, 6))
         for c in contacts:
             if c.kind in ("line", "point"):
@@ -420,6 +444,7 @@ class WholeBodyQpBuilder:
         joint_range: ``(na, 2)`` position limits of the actuated joints in [rad] (``None``: unlimited).
         flywheel_inertia: the balance controller's flywheel inertia about world x, y, shape ``(2,)`` in
             [kg m^2] (for the flywheel-consistency task; ``None`` disables it).
+        swing_floor_z_m: height of the floor under the lifted foot, in [m].
 
     """
 
@@ -434,8 +459,10 @@ class WholeBodyQpBuilder:
         gains: WholeBodyGains,
         joint_range: np.ndarray | None = None,
         flywheel_inertia: np.ndarray | None = None,
+        swing_floor_z_m: float = 0.0,
     ) -> None:
         self.nv = nv
+        self.swing_floor_z_m = float(swing_floor_z_m)
         self.flywheel_inertia = (
             None if flywheel_inertia is None else np.asarray(flywheel_inertia, dtype=float)
         )
@@ -641,6 +668,8 @@ class WholeBodyQpBuilder:
         drift_rows: list[float] = []
         row = 0
         if swing_side is not None:
+            self._swing_rows(lay, terms, swing_side)
+        if lay.with_swing_task:
             e_pos = (targets.frame_position[swing_side] - frame_position[swing_side]).tolist()
             e_rot = _orientation_error(targets.frame_rotation[swing_side], terms.frame_rotation[swing_side])
             kp = g.swing_kp
@@ -700,6 +729,23 @@ class WholeBodyQpBuilder:
         torque_map = TorqueMap(C[:na], h_j)
         return WbcProblem(H, gvec, A, b, C, lay.l, lay.u), torque_map
 
+    def _swing_rows(self, lay: _Layout, terms: DynamicsTerms, swing_side: str) -> None:
+        """Write the lifted sole's floor-clearance row (the first of the lifted leg's rows).
+
+        ``z + z' T + (J_z qdd + drift_z) T^2 / 2 >= floor + swing_clearance_m`` over ``T =
+        swing_horizon_s``, the demanded acceleration capped at ``swing_acc_max``. The rows after it (the leg
+        clearance, :mod:`surena_sim.leg_clearance`) are written by :class:`WholeBodyLayer`.
+        """
+        g = self.gains
+        jac = terms.frame_jacobian[swing_side]
+        vel = terms.frame_velocity[swing_side]
+        T = g.swing_horizon_s
+        s_up = float(terms.frame_position[swing_side][2]) + float(vel[2]) * T
+        r0 = lay.swing_row
+        lay.C[r0, : self.nv] = jac[2]
+        demand = 2.0 / (T * T) * (self.swing_floor_z_m + g.swing_clearance_m - s_up)
+        lay.l[r0] = min(demand, g.swing_acc_max) - float(terms.frame_drift[swing_side][2])
+
 
 def _complement(axis: np.ndarray) -> np.ndarray:
     """Two unit vectors orthogonal to ``axis`` and to each other, shape ``(2, 3)``."""
@@ -727,6 +773,8 @@ class WholeBodyLayer:
         gains: task gains and weights.
         joint_range: position limits of the actuated joints, shape ``(nv - 6, 2)`` in [rad].
         flywheel_inertia: reduced-model flywheel inertia about world x, y, shape ``(2,)`` in [kg m^2].
+        leg_capsules: per side the leg's collision capsules (:func:`surena_sim.leg_clearance.leg_capsules`):
+            with them the lifted leg is kept clear of the stance leg (``None``: no such rows).
 
     """
 
@@ -744,9 +792,23 @@ class WholeBodyLayer:
         gains: WholeBodyGains | None = None,
         joint_range: np.ndarray | None = None,
         flywheel_inertia: np.ndarray | None = None,
+        leg_capsules: dict[str, tuple[Capsule, ...]] | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
+        g = self.gains
+        self.leg_clearance = (
+            None
+            if leg_capsules is None or g.leg_clearance_rows <= 0
+            else LegClearance(
+                model,
+                leg_capsules,
+                rows=g.leg_clearance_rows,
+                min_distance_m=g.leg_clearance_m,
+                horizon_s=g.swing_horizon_s,
+                acc_max=g.swing_acc_max,
+            )
+        )
         self.terms = TermsComputer(model, frames, joint_damping)
         self.builder = WholeBodyQpBuilder(
             model.nv,
@@ -801,6 +863,11 @@ class WholeBodyLayer:
         problem, torque_map = self.builder.build(
             terms, v, q, contacts, command, self.targets, angular_momentum, swing_side
         )
+        if swing_side is not None:
+            r0 = self.builder.layout(contacts, swing_side).swing_row + 1
+            rows = slice(r0, r0 + self.gains.leg_clearance_rows)
+            if self.leg_clearance is not None:
+                self.leg_clearance.write(self.terms.data, v, swing_side, problem.C[rows], problem.l[rows])
         self.last_terms_us = (built - start) * 1e6
         self.last_build_us = (time.perf_counter() - built) * 1e6
         self.last_problem = problem

@@ -60,6 +60,7 @@ from surena_sim.estimate import StateEstimator
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
+from surena_sim.leg_clearance import leg_capsules
 from surena_sim.plants.base import PlantSample
 from surena_sim.robots.description import SIDES
 from surena_sim.robots.selection import robot_for
@@ -286,6 +287,9 @@ class MujocoPlant:
             gains=gains if gains is not None else gains_for_mass(self.true_robot.mass_kg),
             joint_range=joint_range,
             flywheel_inertia=np.asarray(self.robot.flywheel_inertia_kgm2),
+            leg_capsules={
+                s: leg_capsules(m, m.body(m.joint(robot.leg(s).joints[0]).bodyid[0]).name) for s in SIDES
+            },
         )
 
     def inner_sole_corners(self, side: str) -> np.ndarray:
