@@ -103,11 +103,6 @@ def test_paper_push_scaled_to_the_g1_mass():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="not met yet: G1 on the rock with the paper push scaled to its mass, the stance foot tilts past"
-    " 0.1 rad (measured 0.135 rad at 2.9 s; torso 0.96 rad)",
-    strict=False,
-)
 def test_g1_paper_rock_with_the_push_scaled_to_its_mass(tmp_path):
     result = run("paper-rock", overrides=["robot.name=unitree_g1", "robot.scale_push=true"], out_dir=tmp_path)
     assert result.recovered, result.summary["failure"]
