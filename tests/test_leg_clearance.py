@@ -139,3 +139,51 @@ def test_capsule_distance_tracks_mujoco(models) -> None:
         diffs.append(mine - true)
     diffs = np.array(diffs)
     assert np.all(np.abs(diffs) < 0.06)
+
+
+def test_the_legs_collide_in_the_model(models) -> None:
+    """Left and right leg geoms make contacts when they overlap (they passed through each other before)."""
+    mj, _ = models
+    md = mujoco.MjData(mj)
+    md.qpos[:] = mj.key("stand").qpos
+    md.qpos[2] += 0.5  # off the floor
+    md.qpos[mj.joint("left_hip_roll").qposadr[0]] = -0.4  # the left leg swung into the right one
+    mujoco.mj_forward(mj, md)
+    left = {g for g in range(mj.ngeom) if mj.body(mj.geom_bodyid[g]).name.startswith("left_")}
+    right = {g for g in range(mj.ngeom) if mj.body(mj.geom_bodyid[g]).name.startswith("right_")}
+    pairs = {tuple(c.geom) for c in md.contact[: md.ncon]}
+    assert any((a in left and b in right) or (a in right and b in left) for a, b in pairs)
+
+
+@pytest.mark.slow
+def test_sideways_push_towards_the_lifted_leg_keeps_the_legs_apart(monkeypatch) -> None:
+    """On the rock (right foot), 250 N for 0.05 s towards the lifted left leg: recovered, and the two legs
+    never touch (no MuJoCo contact between them in any physics step)."""
+    import surena_sim.plants.mujoco as pm
+    from surena_sim.runner import run
+
+    touching = []
+    original = pm.MujocoPlant.step
+
+    def step(self, command, pushes):
+        out = original(self, command, pushes)
+        m, d = self.model, self.data
+        for c in d.contact[: d.ncon]:
+            names = {m.body(m.geom_bodyid[g]).name.split("_")[0] for g in c.geom}
+            if names == {"left", "right"}:
+                touching.append(self._time)
+        return out
+
+    monkeypatch.setattr(pm.MujocoPlant, "step", step)
+    result = run(
+        "paper-rock",
+        overrides=[
+            "push=[{start=0.5, duration=0.05, force=[0.0, 250.0, 0.0]}]",
+            "duration=5.55",
+            'estimator.name="ground_truth"',
+        ],
+        write_outputs=False,
+    )
+    assert result.recovered, result.summary["failure"]
+    assert result.summary["max_torso_tilt_rad"] > 0.5  # the hip strategy did lean the upper body
+    assert not touching, f"legs touched at t = {touching[:3]} s"
