@@ -81,6 +81,7 @@ class KinematicInertialEstimator:
         quantised_velocity_std: float = 1.0,
         contact_force_threshold_N: float = 20.0,
         aiding_time_constant_s: float = 0.02,
+        slip_velocity_std: float = 1.0,
     ) -> None:
         model = scene.model
         self.model = model
@@ -92,6 +93,7 @@ class KinematicInertialEstimator:
         self.r_pos = float(position_std) ** 2
         self.r_vel = float(velocity_std) ** 2
         self.r_vel_quantised = float(quantised_velocity_std) ** 2
+        self.r_vel_slip = float(slip_velocity_std) ** 2
         tau = 1.0 / (2.0 * math.pi * float(joint_velocity_cutoff_hz))
         self._alpha = self.dt / (tau + self.dt)
         self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
@@ -140,7 +142,12 @@ class KinematicInertialEstimator:
         self._p = np.zeros(3)
         self._v = np.zeros(3)
         self._bias = np.zeros(3)
-        self._P = np.eye(2) * 1e-8
+        self._P = np.eye(6) * 1e-8
+        self._R = np.zeros((6, 6))
+        eye = np.eye(3)
+        self._F = np.block([[eye, self.dt * eye], [np.zeros((3, 3)), eye]])
+        b = np.concatenate([self.dt * self.dt * eye, self.dt * eye])  # (6, 3)
+        self._Q = self.q_accel * (b @ b.T)
         self._q_prev = np.zeros(model.nq - 7)
         self._qd = np.zeros(model.nv - 6)
         self._point_in_foot: dict[str, np.ndarray] = {}
@@ -162,7 +169,7 @@ class KinematicInertialEstimator:
         self._quat = np.array(qpos0[3:7], dtype=float)
         self._v = np.array(qvel0[0:3], dtype=float)
         self._bias = np.zeros(3) if gyro_bias0 is None else np.array(gyro_bias0, dtype=float)
-        self._P = np.eye(2) * 1e-8
+        self._P = np.eye(6) * 1e-8
         self._accel_error = np.zeros(3)
         self._aided = False
         self._q_prev = np.array(qpos0[7:], dtype=float)
@@ -249,9 +256,7 @@ class KinematicInertialEstimator:
         a_world = R_site @ accel + self._gravity if norm_a > 1e-6 else np.zeros(3)
         self._v = self._v + dt * a_world
         self._p = self._p + dt * self._v
-        b = np.array([dt * dt, dt])
-        self._P = np.array([[1.0, dt], [0.0, 1.0]]) @ self._P @ np.array([[1.0, 0.0], [dt, 1.0]])
-        self._P += self.q_accel * np.outer(b, b)
+        self._P = self._F @ self._P @ self._F.T + self._Q
         # 3. attitude
         omega_site = readings.gyro_in_imu - self._bias
         if self._aided:
@@ -280,7 +285,7 @@ class KinematicInertialEstimator:
         d.sensordata[:] = readings.sensordata
         d.time = readings.time_s
         self._kinematics()
-        X = np.vstack([self._p, self._v])  # (2, 3): per axis [p, v]
+        X = np.concatenate([self._p, self._v])  # (6,): [p, v] of the base in the world
         P = self._P
         any_measured = False
         for s in self._stance:
@@ -295,7 +300,7 @@ class KinematicInertialEstimator:
             R_foot = d.xmat[body].reshape(3, 3)
             if self._rock:
                 # the sole point touching the rock is where the ankle sensor puts the foot's CoP (a point
-                # contact): this also follows a sole creeping over the rock
+                # contact): this also follows a sole creeping (slipping) over the rock
                 cop, fz = self._cop_in_foot(s, readings.sensordata)
                 if fz > 5.0 * self.threshold_N and np.isfinite(cop).all():
                     self._point_in_foot[s] = cop
@@ -303,18 +308,25 @@ class KinematicInertialEstimator:
             mujoco.mj_jac(self.model, d, self._jacp, self._jacr, point, body)
             v_point = self._jacp @ d.qvel
             z_sole = d.site_xmat[self._sole_site[s]].reshape(3, 3)[:, 2]
+            R = self._R
+            R[:] = 0.0
             if self._rock:
                 target = self._anchor_in_world[s] + self._rock_radius * z_sole
-                scale = 1.0
+                # position: isotropic; velocity: only the sole-normal component of the contact point's
+                # velocity is zero (the sole rolls on the sphere); along the sole it may slip
+                R[0:3, 0:3] = self.r_pos * np.eye(3)
+                nn = np.outer(z_sole, z_sole)
+                R[3:6, 3:6] = r_vel * nn + self.r_vel_slip * (np.eye(3) - nn)
             else:
                 target = self._anchor_in_world[s]
                 tilt = math.acos(max(-1.0, min(1.0, float(z_sole[2]))))
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
-            Y = np.vstack([target - point, -v_point])
-            S = P + np.diag([self.r_pos * scale, r_vel * scale])
-            K = P @ np.linalg.inv(S)
+                R[0:3, 0:3] = self.r_pos * scale * np.eye(3)
+                R[3:6, 3:6] = r_vel * scale * np.eye(3)
+            Y = np.concatenate([target - point, -v_point])
+            K = np.linalg.solve(P + R, P).T  # P (P + R)^-1, both symmetric
             X = X + K @ Y
-            P = (np.eye(2) - K) @ P
+            P = P - K @ P
             any_measured = True
             if self._rock:
                 omega_foot = self._jacr @ d.qvel
@@ -322,10 +334,10 @@ class KinematicInertialEstimator:
                     self._rock_radius * np.cross(omega_foot, z_sole) * dt
                 )
         self._P = 0.5 * (P + P.T)
-        accel_error = (X[1] - self._v) / dt
+        accel_error = (X[3:6] - self._v) / dt
         self._accel_error += self._beta * (accel_error - self._accel_error)
         self._aided = any_measured
-        self._p, self._v = X[0].copy(), X[1].copy()
+        self._p, self._v = X[0:3].copy(), X[3:6].copy()
         if any_measured:
             d.qpos[0:3] = self._p
             d.qvel[0:3] = self._v
