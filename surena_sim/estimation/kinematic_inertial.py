@@ -82,6 +82,8 @@ class KinematicInertialEstimator:
         contact_force_threshold_N: float = 20.0,
         aiding_time_constant_s: float = 0.02,
         slip_velocity_std: float = 1.0,
+        encoder_resolution_rad: float = 0.0,
+        joint_accel_std: float = 30.0,
     ) -> None:
         model = scene.model
         self.model = model
@@ -150,6 +152,13 @@ class KinematicInertialEstimator:
         self._Q = self.q_accel * (b @ b.T)
         self._q_prev = np.zeros(model.nq - 7)
         self._qd = np.zeros(model.nv - 6)
+        self._qj = np.zeros(model.nq - 7)
+        self._qdd_input: np.ndarray | None = None
+        self._Fj = np.array([[1.0, self.dt], [0.0, 1.0]])
+        bj = np.array([self.dt * self.dt, self.dt])
+        self._Qj = float(joint_accel_std) ** 2 * np.outer(bj, bj)
+        self._rj = max(float(encoder_resolution_rad), 1e-9) ** 2 / 12.0
+        self._Pj = np.diag([self._rj, 1e-8])
         self._point_in_foot: dict[str, np.ndarray] = {}
         self._anchor_in_world: dict[str, np.ndarray] = {}
         self._loaded: dict[str, bool] = {}
@@ -173,7 +182,10 @@ class KinematicInertialEstimator:
         self._accel_error = np.zeros(3)
         self._aided = False
         self._q_prev = np.array(qpos0[7:], dtype=float)
+        self._qj = np.array(qpos0[7:], dtype=float)
         self._qd = np.array(qvel0[6:], dtype=float)
+        self._Pj = np.diag([self._rj, 1e-8])
+        self._qdd_input = None
         d = self.data
         d.qpos[:] = qpos0
         d.qvel[:] = qvel0
@@ -234,6 +246,35 @@ class KinematicInertialEstimator:
         f_parent = R @ sensordata[adr : adr + 3]
         return float(-f_parent[2] - self._foot_mass[side] * self._gravity[2])
 
+    def set_joint_acceleration_input(self, qdd: np.ndarray | None) -> None:
+        """Give the joint accelerations the whole-body layer planned for the torques just sent.
+
+        ``qdd``: shape ``(nv - 6,)`` in [rad/s^2] (``None``: unknown, predicted as zero). The quantised-encoder
+        filter predicts with it (the robot knows what it commanded); without quantisation it is unused.
+        """
+        self._qdd_input = None if qdd is None else np.array(qdd, dtype=float)
+
+    def _joint_filter(self, q_counts: np.ndarray) -> np.ndarray:
+        """One step of the per-joint Kalman filter on quantised encoders; returns the filtered positions.
+
+        State per joint ``[q, qd]``, predicted with the planned acceleration (:meth:`set_joint_acceleration_input`)
+        as MuJoCo integrates (``qd += dt qdd``, ``q += dt qd``), process noise ``joint_accel_std`` on the
+        acceleration; measurement: the encoder position, variance ``resolution^2 / 12`` (uniform rounding).
+        All joints share one 2x2 covariance (same model, same sensor).
+        """
+        dt = self.dt
+        u = self._qdd_input if self._qdd_input is not None else 0.0
+        self._qd = self._qd + dt * u
+        self._qj = self._qj + dt * self._qd
+        F = self._Fj
+        P = F @ self._Pj @ F.T + self._Qj
+        k = P[:, 0] / (P[0, 0] + self._rj)
+        innovation = q_counts - self._qj
+        self._qj = self._qj + k[0] * innovation
+        self._qd = self._qd + k[1] * innovation
+        self._Pj = P - np.outer(k, P[0, :])
+        return self._qj
+
     # ----------------------------------------------------------------------------------------------
     def update(self, readings: SensorReadings) -> mujoco.MjData:
         """Advance the estimate by one period with ``readings``; returns :attr:`data` (estimated state)."""
@@ -243,10 +284,10 @@ class KinematicInertialEstimator:
         q = readings.joint_position_rad
         if readings.joint_velocity_radps is not None:
             self._qd = np.array(readings.joint_velocity_radps, dtype=float)
+            self._q_prev = np.array(q, dtype=float)
         else:
-            self._qd += self._alpha * ((q - self._q_prev) / dt - self._qd)
+            q = self._joint_filter(q)
         r_vel = self.r_vel if readings.joint_velocity_radps is not None else self.r_vel_quantised
-        self._q_prev = np.array(q, dtype=float)
         # 2. translation prediction with the previous attitude
         R_body = np.zeros(9)
         mujoco.mju_quat2Mat(R_body, self._quat)

@@ -145,7 +145,11 @@ class MujocoPlant:
         )
         self.base_estimator: KinematicInertialEstimator | None = None
         if self._kinematic:
-            self.base_estimator = KinematicInertialEstimator(self.scene, self.control_period_s)
+            self.base_estimator = KinematicInertialEstimator(
+                self.scene,
+                self.control_period_s,
+                encoder_resolution_rad=scenario.sensors.encoder_resolution,
+            )
         self._force_idx = np.array(
             [self.scene.ankle_force_adr[s] + i for s in rb.SIDES for i in range(3)], dtype=int
         )
@@ -373,6 +377,8 @@ class MujocoPlant:
         contacts = self._contacts if self._contacts is not None else self.believed_contacts()
         out = self._wbc.step(self._q, self._v, contacts, command, momentum, self._swing)
         ctrl = out.tau[self._act_index] / self._gear
+        if self.base_estimator is not None:  # the robot knows the accelerations it planned
+            self.base_estimator.set_joint_acceleration_input(out.qdd[6:] if out.ok else None)
         if not np.isfinite(ctrl).all():  # never send NaN to MuJoCo
             ctrl = np.zeros(m.nu)
         if self.delay_steps == 0:
