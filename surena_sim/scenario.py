@@ -137,9 +137,12 @@ class EstimatorSpec:
 
     ``kinematic_inertial`` (default) estimates the base from the pelvis IMU, the joint encoders and the
     ankle force/torque sensors only; ``ground_truth`` reads the simulator's free joint (an oracle).
+    ``adapt_model`` (default true; ``kinematic_inertial`` only): adapt the controllers' model's total mass
+    and CoM to the ankle F/T sensors in quiet stance (:mod:`surena_sim.estimation.adaptation`).
     """
 
     name: str = "kinematic_inertial"
+    adapt_model: bool = True
 
 
 @dataclass(frozen=True)
@@ -380,7 +383,7 @@ _TOP_KEYS = (
     "sensors",
     "mismatch",
 )
-_ESTIMATOR_KEYS = ("name",)
+_ESTIMATOR_KEYS = ("name", "adapt_model")
 _SENSOR_KEYS = ("gyro_noise", "gyro_bias", "accel_noise", "encoder_resolution", "force_noise", "torque_noise")
 _MISMATCH_KEYS = ("mass_scale", "inertia_scale", "com_offset", "friction")
 _TERRAIN_KEYS = ("kind", "friction")
@@ -529,7 +532,8 @@ def scenario_from_dict(
 
     e = chk.table(top.get("estimator", {}), "estimator", _ESTIMATOR_KEYS)
     estimator = EstimatorSpec(
-        name=chk.string(e.get("name", EstimatorSpec.name), "estimator.name", ESTIMATORS, "estimator")
+        name=chk.string(e.get("name", EstimatorSpec.name), "estimator.name", ESTIMATORS, "estimator"),
+        adapt_model=chk.boolean(e.get("adapt_model", EstimatorSpec.adapt_model), "estimator.adapt_model"),
     )
     se = chk.table(top.get("sensors", {}), "sensors", _SENSOR_KEYS)
     sensors = SensorSpec(**{k: chk.number(se.get(k, 0.0), f"sensors.{k}", ge=0.0) for k in _SENSOR_KEYS})
@@ -611,7 +615,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "allow_short": scenario.sim.allow_short,
             "control_delay": scenario.sim.control_delay,
         },
-        "estimator": {"name": scenario.estimator.name},
+        "estimator": {"name": scenario.estimator.name, "adapt_model": scenario.estimator.adapt_model},
         "sensors": dataclasses.asdict(scenario.sensors),
         "mismatch": _mismatch_to_dict(scenario.mismatch),
         "video": {

@@ -249,17 +249,19 @@ class KinematicInertialEstimator:
     def set_joint_acceleration_input(self, qdd: np.ndarray | None) -> None:
         """Give the joint accelerations the whole-body layer planned for the torques just sent.
 
-        ``qdd``: shape ``(nv - 6,)`` in [rad/s^2] (``None``: unknown, predicted as zero). The quantised-encoder
-        filter predicts with it (the robot knows what it commanded); without quantisation it is unused.
+        ``qdd``: shape ``(nv - 6,)`` in [rad/s^2] (``None``: unknown, predicted as zero). The
+        quantised-encoder filter predicts with it (the robot knows what it commanded); without
+        quantisation it is unused.
         """
         self._qdd_input = None if qdd is None else np.array(qdd, dtype=float)
 
     def _joint_filter(self, q_counts: np.ndarray) -> np.ndarray:
         """One step of the per-joint Kalman filter on quantised encoders; returns the filtered positions.
 
-        State per joint ``[q, qd]``, predicted with the planned acceleration (:meth:`set_joint_acceleration_input`)
-        as MuJoCo integrates (``qd += dt qdd``, ``q += dt qd``), process noise ``joint_accel_std`` on the
-        acceleration; measurement: the encoder position, variance ``resolution^2 / 12`` (uniform rounding).
+        State per joint ``[q, qd]``, predicted with the planned acceleration
+        (:meth:`set_joint_acceleration_input`) as MuJoCo integrates (``qd += dt qdd``, ``q += dt qd``),
+        process noise ``joint_accel_std`` on the acceleration; measurement: the encoder position,
+        variance ``resolution^2 / 12`` (uniform rounding).
         All joints share one 2x2 covariance (same model, same sensor).
         """
         dt = self.dt

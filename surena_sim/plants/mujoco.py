@@ -55,6 +55,7 @@ from surena_sim.contacts import small_convex_hull
 from surena_sim.controller import BalanceCommand
 from surena_sim.errors import ModelError
 from surena_sim.estimate import StateEstimator
+from surena_sim.estimation.adaptation import ModelAdaptation
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
@@ -127,8 +128,18 @@ class MujocoPlant:
             )
         self.control_period_s = self.substeps * sim.timestep
         self.delay_steps = round(sim.control_delay / sim.timestep)
-        self.estimator = StateEstimator(self.scene, pin_model=self._pin_model)
         self._kinematic = self.estimator_name == "kinematic_inertial"
+        #: the slow adaptation of the controllers' model to the F/T sensors (None: off)
+        self.adaptation: ModelAdaptation | None = None
+        if self._kinematic and scenario.estimator.adapt_model:
+            self._pin_model = self._pin_model.copy()  # adapted in place: never the shared cached model
+            self.adaptation = ModelAdaptation(
+                self._pin_model,
+                rb.TORSO_BODY,
+                float(np.linalg.norm(self.model.opt.gravity)),
+                self.control_period_s,
+            )
+        self.estimator = StateEstimator(self.scene, pin_model=self._pin_model)
         #: the simulator's truth, for the verdict and the estimate's error (None: the estimate is the truth)
         self.truth_estimator: StateEstimator | None = None
         if self._kinematic or not scenario.mismatch.is_identity:
@@ -270,6 +281,9 @@ class MujocoPlant:
             # standstill calibration of the gyro bias (the robot held still in its initial pose)
             bias0 = self.sensors.standstill_gyro_mean(d)
             self._sense_data = self.base_estimator.reset(d.qpos, d.qvel, gyro_bias0=bias0)
+        if self.adaptation is not None:
+            self.adaptation.reset()
+            self._set_model_mass(self.adaptation.mass_kg)
         if self._wbc is not None:
             rb.mj_to_pin_q(d.qpos, self._q)
             rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
@@ -486,6 +500,11 @@ class MujocoPlant:
         self._contacts = self.believed_contacts(sense)
         support = self._footprint(sense) if self.support_from_geometry else None
         estimate = self.estimator.estimate(sense, push if self.oracle else None, support)
+        if self.adaptation is not None:
+            rate = float(np.linalg.norm(sense.qvel[3:6]))
+            trunk = sense.xmat[self._torso].reshape(3, 3)
+            if self.adaptation.update(estimate, rate, trunk):
+                self._set_model_mass(self.adaptation.mass_kg)
         if self.truth_estimator is None:
             self._truth, self._error = None, None
             return estimate
@@ -500,6 +519,12 @@ class MujocoPlant:
             float(math.acos(max(-1.0, min(1.0, float(z_est @ z_true))))),
         )
         return estimate
+
+    def _set_model_mass(self, mass_kg: float) -> None:
+        """Tell the estimator and the whole-body layer the adapted model's total mass, in [kg]."""
+        self.estimator.mass_kg = float(mass_kg)
+        if self._wbc is not None:
+            self._wbc.mass = float(mass_kg)
 
     def _footprint(self, data: mujoco.MjData, cache: bool = True) -> SupportPolygon:
         """Return the soles' footprint at ``data`` as a polygon (cached while it stays, with ``cache``)."""
