@@ -16,7 +16,7 @@ model are observable from the ankle F/T sensors while the robot stands quietly:
       Hdot_meas_x - Ldot_x =  F_z delta_y
       Hdot_meas_y - Ldot_y = -F_z delta_x
 
-  ``Ldot`` is the model's angular momentum rate (the difference of the estimated momentum over a tick;
+  ``Ldot`` is the model's angular momentum rate (the rate of the estimated momentum, low-passed;
   zero in quasi-static stance: then the measured CoP is the CoM's ground projection). ``delta`` is
   integrated into a CoM offset of the trunk body (``mismatch.com_offset``'s body) scaled by
   ``M / m_trunk`` so that the whole-body CoM moves by ``delta``.
@@ -51,6 +51,7 @@ class AdaptationGains:
         min_load_fraction: ... and the vertical ground reaction above this fraction of the model's weight.
         max_com_offset_m: bound on the whole-body CoM correction, in [m].
         mass_scale_range: bounds on the adapted mass scale (relative to the model as given).
+        momentum_filter_s: time constant of the low-pass on the angular momentum whose rate is taken, in [s].
 
     """
 
@@ -62,6 +63,7 @@ class AdaptationGains:
     min_load_fraction: float = 0.5
     max_com_offset_m: float = 0.03
     mass_scale_range: tuple[float, float] = (0.7, 1.3)
+    momentum_filter_s: float = 0.05
 
 
 class ModelAdaptation:
@@ -127,7 +129,14 @@ class ModelAdaptation:
         """
         gains = self.gains
         momentum = np.asarray(estimate.angular_momentum_about_com_in_world, dtype=float)
-        previous, self._previous_momentum = self._previous_momentum, momentum.copy()
+        previous = self._previous_momentum
+        # the momentum low-passed before its rate is taken (the joint-velocity noise of quantised encoders
+        # differentiated at the control rate would swamp the rate)
+        if previous is None:
+            self._previous_momentum = momentum.copy()
+        else:
+            k_l = self.dt / (gains.momentum_filter_s + self.dt)
+            self._previous_momentum = previous + k_l * (momentum - previous)
         fz = float(estimate.ground_reaction_force_in_world[2])
         speed = float(np.linalg.norm(estimate.com_velocity_in_world))
         self.quiet = (
@@ -140,7 +149,7 @@ class ModelAdaptation:
         if not self.quiet:
             return False
         assert previous is not None
-        momentum_rate = (momentum - previous) / self.dt
+        momentum_rate = (self._previous_momentum - previous) / self.dt
         residual = np.asarray(estimate.angular_momentum_rate_about_com_in_world, dtype=float) - momentum_rate
         delta = np.array([-residual[1], residual[0]]) / fz  # c_true - c_model, world x / y
         k_com = self.dt / gains.com_time_constant_s

@@ -46,7 +46,7 @@ from surena_sim import robot as rb
 from surena_sim.estimation.sensors import SensorReadings
 from surena_sim.scene import Scene
 
-TILT_TRUST_RAD = 0.02  # a sole tilted this far from level has its kinematic measurement variance doubled
+TILT_TRUST_RAD = 0.05  # a sole tilted this far from level has its kinematic measurement variance doubled
 
 
 class KinematicInertialEstimator:
@@ -161,6 +161,8 @@ class KinematicInertialEstimator:
         self._Pj = np.diag([self._rj, 1e-8])
         self._point_in_foot: dict[str, np.ndarray] = {}
         self._anchor_in_world: dict[str, np.ndarray] = {}
+        self._anchor_pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._sole_centre_in_foot: dict[str, np.ndarray] = {}
         self._loaded: dict[str, bool] = {}
         #: per stance side, whether it gave a kinematic measurement at the last update
         self.measured: dict[str, bool] = {s: False for s in self._stance}
@@ -216,6 +218,8 @@ class KinematicInertialEstimator:
             contact = sole.copy()
             self._anchor_in_world[side] = sole.copy()
         self._point_in_foot[side] = R_foot.T @ (contact - d.xpos[body])
+        self._sole_centre_in_foot[side] = R_foot.T @ (sole - d.xpos[body])
+        self._anchor_pose[side] = (R_foot.copy(), d.xpos[body].copy())
 
     def _cop_in_foot(self, side: str, sensordata: np.ndarray) -> tuple[np.ndarray, float]:
         """Return the foot's CoP on its sole plane (foot body frame, [m]) and its normal force [N].
@@ -341,12 +345,18 @@ class KinematicInertialEstimator:
                 continue
             body = self._foot_body[s]
             R_foot = d.xmat[body].reshape(3, 3)
+            cop, fz = self._cop_in_foot(s, readings.sensordata)
+            cop_ok = fz > 5.0 * self.threshold_N and np.isfinite(cop).all()
             if self._rock:
                 # the sole point touching the rock is where the ankle sensor puts the foot's CoP (a point
                 # contact): this also follows a sole creeping (slipping) over the rock
-                cop, fz = self._cop_in_foot(s, readings.sensordata)
-                if fz > 5.0 * self.threshold_N and np.isfinite(cop).all():
+                if cop_ok:
                     self._point_in_foot[s] = cop
+            else:
+                # floor / beam: the sole point under the CoP does not move, also when the sole rolls about
+                # an edge (the CoP is then on that edge, whose points stay put); it is where the foot's
+                # pose at loading puts it
+                self._point_in_foot[s] = cop if cop_ok else self._sole_centre_in_foot[s]
             point = d.xpos[body] + R_foot @ self._point_in_foot[s]
             mujoco.mj_jac(self.model, d, self._jacp, self._jacr, point, body)
             v_point = self._jacp @ d.qvel
@@ -361,7 +371,8 @@ class KinematicInertialEstimator:
                 nn = np.outer(z_sole, z_sole)
                 R[3:6, 3:6] = r_vel * nn + self.r_vel_slip * (np.eye(3) - nn)
             else:
-                target = self._anchor_in_world[s]
+                R0, p0 = self._anchor_pose[s]
+                target = p0 + R0 @ self._point_in_foot[s]
                 tilt = math.acos(max(-1.0, min(1.0, float(z_sole[2]))))
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
                 R[0:3, 0:3] = self.r_pos * scale * np.eye(3)
