@@ -112,7 +112,7 @@ class SensorModel:
         """Whether the encoders are quantised (then they give no velocity)."""
         return self.encoder_resolution > 0.0
 
-    def standstill_gyro_mean(self, data: mujoco.MjData, samples: int = 200) -> np.ndarray:
+    def standstill_gyro_mean(self, data: mujoco.MjData, samples: int = 5000) -> np.ndarray:
         """Return the mean of ``samples`` gyro readings at ``data``'s state, shape ``(3,)`` in [rad/s].
 
         The robot's standstill calibration before a run (held still in its initial pose, 0.2 s at 1 kHz by

@@ -211,6 +211,7 @@ class MujocoPlant:
         self._push_moment = np.zeros(3)
         self._error: tuple[float, float, float] | None = None
         self._ctrl_queue: collections.deque = collections.deque()
+        self._qdd_queue: collections.deque = collections.deque()
         self._physics_step = 0
         self._push_body = {}
         for push in scenario.pushes:
@@ -275,6 +276,7 @@ class MujocoPlant:
         self._time = 0.0
         self._physics_step = 0
         self._ctrl_queue.clear()
+        self._qdd_queue.clear()
         self.sensors.reset()
         mujoco.mj_step1(m, d)
         if self.base_estimator is not None:
@@ -391,8 +393,14 @@ class MujocoPlant:
         contacts = self._contacts if self._contacts is not None else self.believed_contacts()
         out = self._wbc.step(self._q, self._v, contacts, command, momentum, self._swing)
         ctrl = out.tau[self._act_index] / self._gear
-        if self.base_estimator is not None:  # the robot knows the accelerations it planned
-            self.base_estimator.set_joint_acceleration_input(out.qdd[6:] if out.ok else None)
+        if self.base_estimator is not None:
+            # the robot knows the accelerations it planned, and when their torques act (its own latency)
+            self._qdd_queue.append(out.qdd[6:].copy() if out.ok else None)
+            lag = round(self.delay_steps / self.substeps)
+            acting = self._qdd_queue[0] if len(self._qdd_queue) > lag else None
+            while len(self._qdd_queue) > lag:
+                acting = self._qdd_queue.popleft()
+            self.base_estimator.set_joint_acceleration_input(acting)
         if not np.isfinite(ctrl).all():  # never send NaN to MuJoCo
             ctrl = np.zeros(m.nu)
         if self.delay_steps == 0:
