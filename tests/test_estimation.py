@@ -279,3 +279,18 @@ def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
     slip = sample.stance_foot_slip_m
     assert slip > 0.02
     assert 0.2 * slip < worst[0] < slip + 0.005, (slip, worst)
+
+
+def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips() -> None:
+    """400 N forward on the rock (hip strategy; the sole slips over the rock at up to ~65 mm/s): with ideal
+    sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM velocity) of the simulator's truth over the
+    push and the second after it. Measuring the slipping sole point's velocity as zero gave 7 mm / 83 mm/s."""
+    result = run(
+        "paper-rock",
+        overrides=["push.0.force=[400.0, 0.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
+        write_outputs=False,
+    )
+    s = result.summary
+    err = s["max_state_estimate_error"]
+    assert s["foot_slip_m"] > 0.002  # the sole did slip over the rock
+    assert err["com_m"] < 0.002 and err["com_velocity_mps"] < 0.02, err
