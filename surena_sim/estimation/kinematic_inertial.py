@@ -47,7 +47,7 @@ from surena_sim.estimation.sensors import SensorReadings
 from surena_sim.scene import Scene
 from surena_sim.terrains import get_terrain
 
-TILT_TRUST_RAD = 0.02  # a sole tilted this far from level has its kinematic measurement variance doubled
+TILT_TRUST_RAD = 0.05  # a sole tilted this far from level has its kinematic measurement variance doubled
 
 
 class KinematicInertialEstimator:
@@ -82,6 +82,9 @@ class KinematicInertialEstimator:
         quantised_velocity_std: float = 1.0,
         contact_force_threshold_N: float = 20.0,
         aiding_time_constant_s: float = 0.02,
+        slip_velocity_std: float = 1.0,
+        encoder_resolution_rad: float = 0.0,
+        joint_accel_std: float = 30.0,
     ) -> None:
         model = scene.model
         self.model = model
@@ -93,6 +96,7 @@ class KinematicInertialEstimator:
         self.r_pos = float(position_std) ** 2
         self.r_vel = float(velocity_std) ** 2
         self.r_vel_quantised = float(quantised_velocity_std) ** 2
+        self.r_vel_slip = float(slip_velocity_std) ** 2
         tau = 1.0 / (2.0 * math.pi * float(joint_velocity_cutoff_hz))
         self._alpha = self.dt / (tau + self.dt)
         self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
@@ -137,18 +141,30 @@ class KinematicInertialEstimator:
         self._rock_centre = model.geom_pos[support].copy()
         self._rock_radius = float(model.geom_size[support][0]) if self._rock else 0.0
         self._jacp = np.zeros((3, model.nv))
-        self._R_body = np.zeros(9)
-        self._gravity_xyz = tuple(float(x) for x in self._gravity)
         self._jacr = np.zeros((3, model.nv))
         self._quat = np.array([1.0, 0.0, 0.0, 0.0])
         self._p = np.zeros(3)
         self._v = np.zeros(3)
         self._bias = np.zeros(3)
-        self._P = np.eye(2) * 1e-8
+        self._P = np.eye(6) * 1e-8
+        self._R = np.zeros((6, 6))
+        eye = np.eye(3)
+        self._F = np.block([[eye, self.dt * eye], [np.zeros((3, 3)), eye]])
+        b = np.concatenate([self.dt * self.dt * eye, self.dt * eye])  # (6, 3)
+        self._Q = self.q_accel * (b @ b.T)
         self._q_prev = np.zeros(model.nq - 7)
         self._qd = np.zeros(model.nv - 6)
+        self._qj = np.zeros(model.nq - 7)
+        self._qdd_input: np.ndarray | None = None
+        self._Fj = np.array([[1.0, self.dt], [0.0, 1.0]])
+        bj = np.array([self.dt * self.dt, self.dt])
+        self._Qj = float(joint_accel_std) ** 2 * np.outer(bj, bj)
+        self._rj = max(float(encoder_resolution_rad), 1e-9) ** 2 / 12.0
+        self._Pj = np.diag([self._rj, 1e-8])
         self._point_in_foot: dict[str, np.ndarray] = {}
         self._anchor_in_world: dict[str, np.ndarray] = {}
+        self._anchor_pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._sole_centre_in_foot: dict[str, np.ndarray] = {}
         self._loaded: dict[str, bool] = {}
         #: per stance side, whether it gave a kinematic measurement at the last update
         self.measured: dict[str, bool] = {s: False for s in self._stance}
@@ -166,11 +182,14 @@ class KinematicInertialEstimator:
         self._quat = np.array(qpos0[3:7], dtype=float)
         self._v = np.array(qvel0[0:3], dtype=float)
         self._bias = np.zeros(3) if gyro_bias0 is None else np.array(gyro_bias0, dtype=float)
-        self._P = np.eye(2) * 1e-8
+        self._P = np.eye(6) * 1e-8
         self._accel_error = np.zeros(3)
         self._aided = False
         self._q_prev = np.array(qpos0[7:], dtype=float)
+        self._qj = np.array(qpos0[7:], dtype=float)
         self._qd = np.array(qvel0[6:], dtype=float)
+        self._Pj = np.diag([self._rj, 1e-8])
+        self._qdd_input = None
         d = self.data
         d.qpos[:] = qpos0
         d.qvel[:] = qvel0
@@ -201,129 +220,122 @@ class KinematicInertialEstimator:
             contact = sole.copy()
             self._anchor_in_world[side] = sole.copy()
         self._point_in_foot[side] = R_foot.T @ (contact - d.xpos[body])
+        self._sole_centre_in_foot[side] = R_foot.T @ (sole - d.xpos[body])
+        self._anchor_pose[side] = (R_foot.copy(), d.xpos[body].copy())
 
     def _cop_in_foot(self, side: str, sensordata: np.ndarray) -> tuple[np.ndarray, float]:
         """Return the foot's CoP on its sole plane (foot body frame, [m]) and its normal force [N].
 
         From the ankle F/T sensor, the foot's weight compensated with the estimated orientation.
         """
-        # 3-vector algebra on Python floats: numpy's per-call overhead dominates at this size
         d = self.data
         site = self._ankle_site[side]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = d.site_xmat[site].tolist()
+        R_site = d.site_xmat[site].reshape(3, 3)
         pos, R_in_foot, h = self._ankle_in_foot[side]
         fa, ta = self._force_adr[side], self._torque_adr[side]
-        m = self._foot_mass[side]
-        gx, gy, gz = self._gravity_xyz
-        # the foot's weight in the site frame: m R_site^T g
-        wx = m * (r00 * gx + r10 * gy + r20 * gz)
-        wy = m * (r01 * gx + r11 * gy + r21 * gz)
-        wz = m * (r02 * gx + r12 * gy + r22 * gz)
-        bx, by, bz = d.xipos[self._foot_body[side]].tolist()
-        sx, sy, sz = d.site_xpos[site].tolist()
-        ex, ey, ez = bx - sx, by - sy, bz - sz
-        lx = r00 * ex + r10 * ey + r20 * ez  # lever = R_site^T (c_foot - site)
-        ly = r01 * ex + r11 * ey + r21 * ez
-        lz = r02 * ex + r12 * ey + r22 * ez
-        f0, f1, f2 = sensordata[fa : fa + 3].tolist()
-        t0, t1, _ = sensordata[ta : ta + 3].tolist()
-        fx, fy, fz = -f0 - wx, -f1 - wy, -f2 - wz
-        tau_x = -t0 - (ly * wz - lz * wy)
-        tau_y = -t1 - (lz * wx - lx * wz)
+        weight = self._foot_mass[side] * (R_site.T @ self._gravity)  # in the site frame
+        body = self._foot_body[side]
+        lever = R_site.T @ (d.xipos[body] - d.site_xpos[site])
+        f = -sensordata[fa : fa + 3] - weight
+        tau = -sensordata[ta : ta + 3] - np.cross(lever, weight)
+        fz = float(f[2])
         if fz <= 1e-6:
             return np.full(3, np.nan), fz
-        x = (h * fx - tau_y) / fz
-        y = (tau_x + h * fy) / fz
+        x = (h * f[0] - tau[1]) / fz
+        y = (tau[0] + h * f[1]) / fz
         return pos + R_in_foot @ np.array([x, y, h]), fz
 
     def _ground_normal_force(self, side: str, sensordata: np.ndarray) -> float:
-        R = self.data.site_xmat[self._ankle_site[side]]
+        d = self.data
+        R = d.site_xmat[self._ankle_site[side]].reshape(3, 3)
         adr = self._force_adr[side]
-        f0, f1, f2 = sensordata[adr : adr + 3].tolist()
-        f_parent_z = float(R[6]) * f0 + float(R[7]) * f1 + float(R[8]) * f2
-        return -f_parent_z - self._foot_mass[side] * self._gravity_xyz[2]
+        f_parent = R @ sensordata[adr : adr + 3]
+        return float(-f_parent[2] - self._foot_mass[side] * self._gravity[2])
+
+    def set_joint_acceleration_input(self, qdd: np.ndarray | None) -> None:
+        """Give the joint accelerations the whole-body layer planned for the torques just sent.
+
+        ``qdd``: shape ``(nv - 6,)`` in [rad/s^2] (``None``: unknown, predicted as zero). The
+        quantised-encoder filter predicts with it (the robot knows what it commanded); without
+        quantisation it is unused.
+        """
+        self._qdd_input = None if qdd is None else np.array(qdd, dtype=float)
+
+    def _joint_filter(self, q_counts: np.ndarray) -> np.ndarray:
+        """One step of the per-joint Kalman filter on quantised encoders; returns the filtered positions.
+
+        State per joint ``[q, qd]``, predicted with the planned acceleration
+        (:meth:`set_joint_acceleration_input`) as MuJoCo integrates (``qd += dt qdd``, ``q += dt qd``),
+        process noise ``joint_accel_std`` on the acceleration; measurement: the encoder position,
+        variance ``resolution^2 / 12`` (uniform rounding).
+        All joints share one 2x2 covariance (same model, same sensor).
+        """
+        dt = self.dt
+        u = self._qdd_input if self._qdd_input is not None else 0.0
+        self._qd = self._qd + dt * u
+        self._qj = self._qj + dt * self._qd
+        F = self._Fj
+        P = F @ self._Pj @ F.T + self._Qj
+        k = P[:, 0] / (P[0, 0] + self._rj)
+        innovation = q_counts - self._qj
+        self._qj = self._qj + k[0] * innovation
+        self._qd = self._qd + k[1] * innovation
+        self._Pj = P - np.outer(k, P[0, :])
+        return self._qj
 
     # ----------------------------------------------------------------------------------------------
     def update(self, readings: SensorReadings) -> mujoco.MjData:
         """Advance the estimate by one period with ``readings``; returns :attr:`data` (estimated state)."""
-        # The per-axis Kalman filter's 2x2 covariance and the 3-vectors are handled as Python floats:
-        # numpy's per-call overhead (np.cross, a 2x2 inverse) dominated this tick at these sizes.
         dt = self.dt
         d = self.data
         # 1. joints
         q = readings.joint_position_rad
         if readings.joint_velocity_radps is not None:
             self._qd = np.array(readings.joint_velocity_radps, dtype=float)
+            self._q_prev = np.array(q, dtype=float)
         else:
-            self._qd += self._alpha * ((q - self._q_prev) / dt - self._qd)
+            q = self._joint_filter(q)
         r_vel = self.r_vel if readings.joint_velocity_radps is not None else self.r_vel_quantised
-        self._q_prev = np.array(q, dtype=float)
         # 2. translation prediction with the previous attitude
-        R_body = self._R_body
+        R_body = np.zeros(9)
         mujoco.mju_quat2Mat(R_body, self._quat)
         R_site = R_body.reshape(3, 3) @ self._R_site_in_body
-        s00, s01, s02, s10, s11, s12, s20, s21, s22 = R_site.ravel().tolist()
-        ax, ay, az = readings.accel_in_imu.tolist()
-        norm_a = math.sqrt(ax * ax + ay * ay + az * az)
-        gx, gy, gz = self._gravity_xyz
-        px, py, pz = self._p.tolist()
-        vx, vy, vz = self._v.tolist()
-        if norm_a > 1e-6:
-            vx += dt * (s00 * ax + s01 * ay + s02 * az + gx)
-            vy += dt * (s10 * ax + s11 * ay + s12 * az + gy)
-            vz += dt * (s20 * ax + s21 * ay + s22 * az + gz)
-        px += dt * vx
-        py += dt * vy
-        pz += dt * vz
-        # P <- F P F^T + q b b^T with F = [[1, dt], [0, 1]], b = [dt^2, dt]
-        p00, p01, p10, p11 = self._P.ravel().tolist()
-        qa = self.q_accel
-        p00, p01, p10 = (
-            p00 + dt * p10 + dt * (p01 + dt * p11) + qa * (dt * dt) * (dt * dt),
-            p01 + dt * p11 + qa * (dt * dt) * dt,
-            p10 + dt * p11 + qa * dt * (dt * dt),
-        )
-        p11 = p11 + qa * dt * dt
+        accel = readings.accel_in_imu
+        norm_a = float(np.linalg.norm(accel))
+        a_world = R_site @ accel + self._gravity if norm_a > 1e-6 else np.zeros(3)
+        self._v = self._v + dt * a_world
+        self._p = self._p + dt * self._v
+        self._P = self._F @ self._P @ self._F.T + self._Q
         # 3. attitude
-        bx, by, bz = self._bias.tolist()
-        gyro_x, gyro_y, gyro_z = readings.gyro_in_imu.tolist()
-        wx, wy, wz = gyro_x - bx, gyro_y - by, gyro_z - bz
+        omega_site = readings.gyro_in_imu - self._bias
         if self._aided:
             # velocity-aided: a roll / pitch error shows as an acceleration error of the prediction that the
             # leg kinematics correct: dv/dt = -g (dtheta x e_z), so e_z x dv/dt / g = -dtheta (horizontal)
-            e0, e1, _ = self._accel_error.tolist()
-            cx, cy = -e1 / self._g, e0 / self._g  # e_z x accel_error / g (its z component is 0)
-            ex = s00 * cx + s10 * cy
-            ey = s01 * cx + s11 * cy
-            ez = s02 * cx + s12 * cy
+            error = R_site.T @ (np.cross(np.array([0.0, 0.0, 1.0]), self._accel_error) / self._g)
         elif norm_a > 1e-6:
-            mx, my, mz = ax / norm_a, ay / norm_a, az / norm_a  # measured up
-            ux, uy, uz = s20, s21, s22  # predicted up: R_site^T e_z
+            up_measured = accel / norm_a
+            up_predicted = R_site.T @ np.array([0.0, 0.0, 1.0])
             trust = min(1.0, max(0.0, 1.0 - abs(norm_a - self._g) / 2.0))
-            ex = (my * uz - mz * uy) * trust
-            ey = (mz * ux - mx * uz) * trust
-            ez = (mx * uy - my * ux) * trust
+            error = np.cross(up_measured, up_predicted) * trust
         else:
-            ex = ey = ez = 0.0
-        kp, ki = self.kp, self.ki
-        self._bias = np.array([bx - ki * ex * dt, by - ki * ey * dt, bz - ki * ez * dt])
-        Rb = self._R_site_in_body
-        omega_body = Rb @ np.array([wx, wy, wz])
-        mujoco.mju_quatIntegrate(self._quat, Rb @ np.array([wx + kp * ex, wy + kp * ey, wz + kp * ez]), dt)
+            error = np.zeros(3)
+        correction = self.kp * error
+        self._bias -= self.ki * error * dt
+        omega_body = self._R_site_in_body @ omega_site
+        mujoco.mju_quatIntegrate(self._quat, self._R_site_in_body @ (omega_site + correction), dt)
         mujoco.mju_normalize4(self._quat)
         # 4. leg kinematics at the predicted state
-        qpos, qvel = d.qpos, d.qvel
-        qpos[0:3] = (px, py, pz)
-        qpos[3:7] = self._quat
-        qpos[7:] = q
-        qvel[0:3] = (vx, vy, vz)
-        qvel[3:6] = omega_body
-        qvel[6:] = self._qd
+        d.qpos[0:3] = self._p
+        d.qpos[3:7] = self._quat
+        d.qpos[7:] = q
+        d.qvel[0:3] = self._v
+        d.qvel[3:6] = omega_body
+        d.qvel[6:] = self._qd
         d.sensordata[:] = readings.sensordata
         d.time = readings.time_s
         self._kinematics()
-        x_p = [px, py, pz]  # the state per axis: position, velocity
-        x_v = [vx, vy, vz]
+        X = np.concatenate([self._p, self._v])  # (6,): [p, v] of the base in the world
+        P = self._P
         any_measured = False
         for s in self._stance:
             loaded = self._ground_normal_force(s, readings.sensordata) > self.threshold_N
@@ -335,64 +347,56 @@ class KinematicInertialEstimator:
                 continue
             body = self._foot_body[s]
             R_foot = d.xmat[body].reshape(3, 3)
+            cop, fz = self._cop_in_foot(s, readings.sensordata)
+            cop_ok = fz > 5.0 * self.threshold_N and np.isfinite(cop).all()
             if self._rock:
                 # the sole point touching the rock is where the ankle sensor puts the foot's CoP (a point
-                # contact): this also follows a sole creeping over the rock
-                cop, fz = self._cop_in_foot(s, readings.sensordata)
-                if fz > 5.0 * self.threshold_N and np.isfinite(cop).all():
+                # contact): this also follows a sole creeping (slipping) over the rock
+                if cop_ok:
                     self._point_in_foot[s] = cop
+            else:
+                # floor / beam: the sole point under the CoP does not move, also when the sole rolls about
+                # an edge (the CoP is then on that edge, whose points stay put); it is where the foot's
+                # pose at loading puts it
+                self._point_in_foot[s] = cop if cop_ok else self._sole_centre_in_foot[s]
             point = d.xpos[body] + R_foot @ self._point_in_foot[s]
             mujoco.mj_jac(self.model, d, self._jacp, self._jacr, point, body)
-            v_point = (self._jacp @ qvel).tolist()
-            sole_rot = d.site_xmat[self._sole_site[s]]
-            zx, zy, zz = float(sole_rot[2]), float(sole_rot[5]), float(sole_rot[8])  # the sole's z axis
-            ox, oy, oz = self._anchor_in_world[s].tolist()
+            v_point = self._jacp @ d.qvel
+            z_sole = d.site_xmat[self._sole_site[s]].reshape(3, 3)[:, 2]
+            R = self._R
+            R[:] = 0.0
             if self._rock:
-                rr = self._rock_radius
-                target = (ox + rr * zx, oy + rr * zy, oz + rr * zz)
-                scale = 1.0
+                target = self._anchor_in_world[s] + self._rock_radius * z_sole
+                # position: isotropic; velocity: only the sole-normal component of the contact point's
+                # velocity is zero (the sole rolls on the sphere); along the sole it may slip
+                R[0:3, 0:3] = self.r_pos * np.eye(3)
+                nn = np.outer(z_sole, z_sole)
+                R[3:6, 3:6] = r_vel * nn + self.r_vel_slip * (np.eye(3) - nn)
             else:
-                target = (ox, oy, oz)
-                tilt = math.acos(max(-1.0, min(1.0, zz)))
+                R0, p0 = self._anchor_pose[s]
+                target = p0 + R0 @ self._point_in_foot[s]
+                tilt = math.acos(max(-1.0, min(1.0, float(z_sole[2]))))
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
-            # S = P + diag(r_pos, r_vel) scale, K = P S^-1, X += K Y, P = (I - K) P
-            s00, s01, s10, s11 = p00 + self.r_pos * scale, p01, p10, p11 + r_vel * scale
-            det = s00 * s11 - s01 * s10
-            i00, i01, i10, i11 = s11 / det, -s01 / det, -s10 / det, s00 / det
-            k00 = p00 * i00 + p01 * i10
-            k01 = p00 * i01 + p01 * i11
-            k10 = p10 * i00 + p11 * i10
-            k11 = p10 * i01 + p11 * i11
-            for axis, (t, pt, vp) in enumerate(zip(target, point.tolist(), v_point, strict=True)):
-                y_pos, y_vel = t - pt, -vp
-                x_p[axis] += k00 * y_pos + k01 * y_vel
-                x_v[axis] += k10 * y_pos + k11 * y_vel
-            p00, p01, p10, p11 = (
-                (1.0 - k00) * p00 - k01 * p10,
-                (1.0 - k00) * p01 - k01 * p11,
-                -k10 * p00 + (1.0 - k11) * p10,
-                -k10 * p01 + (1.0 - k11) * p11,
-            )
+                R[0:3, 0:3] = self.r_pos * scale * np.eye(3)
+                R[3:6, 3:6] = r_vel * scale * np.eye(3)
+            Y = np.concatenate([target - point, -v_point])
+            K = np.linalg.solve(P + R, P).T  # P (P + R)^-1, both symmetric
+            X = X + K @ Y
+            P = P - K @ P
             any_measured = True
             if self._rock:
-                o0, o1, o2 = (self._jacr @ qvel).tolist()  # the foot's angular velocity
-                step = self._rock_radius * dt
-                roll = np.array(
-                    [(o1 * zz - o2 * zy) * step, (o2 * zx - o0 * zz) * step, (o0 * zy - o1 * zx) * step]
+                omega_foot = self._jacr @ d.qvel
+                self._point_in_foot[s] = self._point_in_foot[s] + R_foot.T @ (
+                    self._rock_radius * np.cross(omega_foot, z_sole) * dt
                 )
-                self._point_in_foot[s] = self._point_in_foot[s] + R_foot.T @ roll
-        sym = 0.5 * (p01 + p10)
-        self._P = np.array([[p00, sym], [sym, p11]])
-        beta = self._beta
-        err = self._accel_error
-        self._accel_error = np.array(
-            [e + beta * ((xv - v) / dt - e) for e, xv, v in zip(err.tolist(), x_v, (vx, vy, vz), strict=True)]
-        )
+        self._P = 0.5 * (P + P.T)
+        accel_error = (X[3:6] - self._v) / dt
+        self._accel_error += self._beta * (accel_error - self._accel_error)
         self._aided = any_measured
-        self._p, self._v = np.array(x_p), np.array(x_v)
+        self._p, self._v = X[0:3].copy(), X[3:6].copy()
         if any_measured:
-            qpos[0:3] = x_p
-            qvel[0:3] = x_v
+            d.qpos[0:3] = self._p
+            d.qvel[0:3] = self._v
             self._kinematics()
         return d
 

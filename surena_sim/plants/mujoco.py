@@ -57,6 +57,7 @@ from surena_sim.contacts import small_convex_hull
 from surena_sim.controller import BalanceCommand
 from surena_sim.errors import ModelError
 from surena_sim.estimate import StateEstimator
+from surena_sim.estimation.adaptation import ModelAdaptation
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
@@ -168,8 +169,18 @@ class MujocoPlant:
             )
         self.control_period_s = self.substeps * sim.timestep
         self.delay_steps = round(sim.control_delay / sim.timestep)
-        self.estimator = StateEstimator(self.scene, pin_model=self._pin_model)
         self._kinematic = self.estimator_name == "kinematic_inertial"
+        #: the slow adaptation of the controllers' model to the F/T sensors (None: off)
+        self.adaptation: ModelAdaptation | None = None
+        if self._kinematic and scenario.estimator.adapt_model:
+            self._pin_model = self._pin_model.copy()  # adapted in place: never the shared cached model
+            self.adaptation = ModelAdaptation(
+                self._pin_model,
+                rb.TORSO_BODY,
+                float(np.linalg.norm(self.model.opt.gravity)),
+                self.control_period_s,
+            )
+        self.estimator = StateEstimator(self.scene, pin_model=self._pin_model)
         #: the simulator's truth, for the verdict and the estimate's error (None: the estimate is the truth)
         self.truth_estimator: StateEstimator | None = None
         if self._kinematic or not scenario.mismatch.is_identity:
@@ -186,7 +197,11 @@ class MujocoPlant:
         )
         self.base_estimator: KinematicInertialEstimator | None = None
         if self._kinematic:
-            self.base_estimator = KinematicInertialEstimator(self.scene, self.control_period_s)
+            self.base_estimator = KinematicInertialEstimator(
+                self.scene,
+                self.control_period_s,
+                encoder_resolution_rad=scenario.sensors.encoder_resolution,
+            )
         self._force_idx = np.array(
             [self.scene.ankle_force_adr[s] + i for s in SIDES for i in range(3)], dtype=int
         )
@@ -239,6 +254,7 @@ class MujocoPlant:
         self._push_moment = np.zeros(3)
         self._error: tuple[float, float, float] | None = None
         self._ctrl_queue: collections.deque = collections.deque()
+        self._qdd_queue: collections.deque = collections.deque()
         self._physics_step = 0
         self._push_body = {}
         for push in scenario.pushes:
@@ -310,12 +326,16 @@ class MujocoPlant:
         self._time = 0.0
         self._physics_step = 0
         self._ctrl_queue.clear()
+        self._qdd_queue.clear()
         self.sensors.reset()
         mujoco.mj_step1(m, d)
         if self.base_estimator is not None:
             # standstill calibration of the gyro bias (the robot held still in its initial pose)
             bias0 = self.sensors.standstill_gyro_mean(d)
             self._sense_data = self.base_estimator.reset(d.qpos, d.qvel, gyro_bias0=bias0)
+        if self.adaptation is not None:
+            self.adaptation.reset()
+            self._set_model_mass(self.adaptation.mass_kg)
         if self._wbc is not None:
             rb.mj_to_pin_q(d.qpos, self._q)
             rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
@@ -365,6 +385,14 @@ class MujocoPlant:
         contacts = self._contacts if self._contacts is not None else self.believed_contacts()
         out = self._wbc.step(self._q, self._v, contacts, command, momentum, self._swing)
         ctrl = out.tau[self._act_index] / self._gear
+        if self.base_estimator is not None:
+            # the robot knows the accelerations it planned, and when their torques act (its own latency)
+            self._qdd_queue.append(out.qdd[6:].copy() if out.ok else None)
+            lag = round(self.delay_steps / self.substeps)
+            acting = self._qdd_queue[0] if len(self._qdd_queue) > lag else None
+            while len(self._qdd_queue) > lag:
+                acting = self._qdd_queue.popleft()
+            self.base_estimator.set_joint_acceleration_input(acting)
         if not np.isfinite(ctrl).all():  # never send NaN to MuJoCo
             ctrl = np.zeros(m.nu)
         if self.delay_steps == 0:
@@ -472,6 +500,11 @@ class MujocoPlant:
         self._contacts = self.believed_contacts(sense)
         support = self._footprint(sense) if self.support_from_geometry else None
         estimate = self.estimator.estimate(sense, push if self.oracle else None, support)
+        if self.adaptation is not None:
+            rate = float(np.linalg.norm(sense.qvel[3:6]))
+            trunk = sense.xmat[self._torso].reshape(3, 3)
+            if self.adaptation.update(estimate, rate, trunk):
+                self._set_model_mass(self.adaptation.mass_kg)
         if self.truth_estimator is None:
             self._truth, self._error = None, None
             return estimate
@@ -486,6 +519,12 @@ class MujocoPlant:
             float(math.acos(max(-1.0, min(1.0, float(z_est @ z_true))))),
         )
         return estimate
+
+    def _set_model_mass(self, mass_kg: float) -> None:
+        """Tell the estimator and the whole-body layer the adapted model's total mass, in [kg]."""
+        self.estimator.mass_kg = float(mass_kg)
+        if self._wbc is not None:
+            self._wbc.mass = float(mass_kg)
 
     def _footprint(self, data: mujoco.MjData, cache: bool = True) -> SupportPolygon:
         """Return the soles' footprint at ``data`` as a polygon (cached while it stays, with ``cache``)."""
