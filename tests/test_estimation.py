@@ -75,15 +75,16 @@ def test_quiet_stance_estimate_tracks_the_truth_and_never_reads_the_free_joint()
 
 
 def test_paper_rock_recovers_with_the_estimator_and_the_estimate_follows_the_rolling_foot() -> None:
-    """The default estimator on the rock (the foot rolls on a point; the sole creeps ~5 mm): recovered with
-    the ground-truth verdict, CoM error < 5 mm, base tilt error < 5 mrad over the run."""
+    """The default estimator on the rock (the foot rolls on a point): recovered with the ground-truth verdict,
+    CoM error < 5 mm, base tilt error < 5 mrad over the run. (Since the lifted leg turns with the pelvis the
+    sole creeps < 1 mm here; the slipping sole is the case of the 400 N test below.)"""
     result = run("paper-rock", write_outputs=False, stop_on_failure=True)
     s = result.summary
     assert s["estimator"] == "kinematic_inertial"
     assert s["recovered"], s["failure"]
     err = s["max_state_estimate_error"]
     assert err["com_m"] < 0.005 and err["base_tilt_rad"] < 0.005, err
-    assert s["foot_slip_m"] > 0.001  # the sole does creep: the F/T contact point is what follows it
+    assert s["foot_slip_m"] > 0.0  # the foot does move on the rock
 
 
 def test_realistic_sensors_quiet_rock_errors_stay_bounded() -> None:
@@ -282,12 +283,13 @@ def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
 
 
 def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips() -> None:
-    """400 N forward on the rock (hip strategy; the sole slips over the rock at up to ~65 mm/s): with ideal
+    """620 N forward on the rock (hip strategy; the sole slips over the rock; 400 N made it slip before the
+    lifted leg turned with the pelvis, and slips < 1 mm now): with ideal
     sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM velocity) of the simulator's truth over the
     push and the second after it. Measuring the slipping sole point's velocity as zero gave 7 mm / 83 mm/s."""
     result = run(
         "paper-rock",
-        overrides=["push.0.force=[400.0, 0.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
+        overrides=["push.0.force=[620.0, 0.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
         write_outputs=False,
     )
     s = result.summary
