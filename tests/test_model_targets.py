@@ -129,9 +129,30 @@ def test_no_include_frame_equality_and_contact_settings(model, xml_root):
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert model.opt.impratio >= 5
     assert np.all(model.geom_solref[:, 0] >= 2 * model.opt.timestep)
-    # robot geoms: never robot-robot, always robot-terrain
+
+    # robot geoms: always robot-terrain; robot-robot only between the left and the right leg (MuJoCo's
+    # filter: a pair collides when contype_a & conaffinity_b or contype_b & conaffinity_a)
+    def collide(a: int, b: int) -> bool:
+        ct, ca = model.geom_contype, model.geom_conaffinity
+        return bool((ct[a] & ca[b]) or (ct[b] & ca[a]))
+
+    def leg(g: int) -> str | None:
+        body = int(model.geom_bodyid[g])
+        while body > 0:
+            name = model.body(body).name
+            if name in ("left_hip_yaw_link", "right_hip_yaw_link"):
+                return name.split("_")[0]
+            body = int(model.body_parentid[body])
+        return None
+
+    terrain_bits = (1, 2)  # the terrain files' contype / conaffinity
     for g in range(model.ngeom):
-        assert model.geom_contype[g] == 2 and model.geom_conaffinity[g] == 1
+        assert (model.geom_contype[g] & terrain_bits[1]) and (model.geom_conaffinity[g] & terrain_bits[0])
+    legs = [leg(g) for g in range(model.ngeom)]
+    for a in range(model.ngeom):
+        for b in range(a + 1, model.ngeom):
+            want = {legs[a], legs[b]} == {"left", "right"}
+            assert collide(a, b) == want, (model.geom(a).name, model.geom(b).name)
     for kind in ("floor", "lumber", "rock"):
         t = mujoco.MjModel.from_xml_path(str(terrain_xml(kind)))
         for g in range(t.ngeom):

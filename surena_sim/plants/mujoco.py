@@ -176,7 +176,7 @@ class MujocoPlant:
             self._pin_model = self._pin_model.copy()  # adapted in place: never the shared cached model
             self.adaptation = ModelAdaptation(
                 self._pin_model,
-                rb.TORSO_BODY,
+                self.robot_description.torso_body,
                 float(np.linalg.norm(self.model.opt.gravity)),
                 self.control_period_s,
             )
