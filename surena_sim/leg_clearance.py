@@ -211,22 +211,23 @@ class LegClearance:
         for p in np.argsort(dist)[: self.rows].tolist():
             if dist[p] > self.activation_m:
                 break
-            n = gap[p] / max(float(centre[p]), 1e-9)
+            n0, n1, n2 = (gap[p] / max(float(centre[p]), 1e-9)).tolist()
             row = np.zeros(model.nv)
-            rate = 0.0
             drift = 0.0
             for fid, point, sign in ((ia[int(ii[p])], pa[p], 1.0), (ib[int(jj[p])], pb[p], -1.0)):
                 jac = pin.getFrameJacobian(model, data, fid, _LWA)
-                acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
-                r = point - data.oMf[fid].translation
-                j_lin, j_ang = jac[:3], jac[3:]
-                omega = j_ang @ v
-                # point Jacobian: J_lin - skew(r) J_ang, so n . J_p = n J_lin + (r x n) . J_ang
-                row += sign * (n @ j_lin + np.cross(r, n) @ j_ang)
-                vel = j_lin @ v + np.cross(omega, r)
-                a_p = acc.linear + np.cross(acc.angular, r) + np.cross(omega, np.cross(omega, r))
-                rate += sign * float(n @ vel)
-                drift += sign * float(n @ a_p)
+                acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+                r0, r1, r2 = (point - data.oMf[fid].translation).tolist()
+                # c = [n, r x n]: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
+                # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
+                c = np.array([n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0])
+                row += sign * (c @ jac)
+                w0, w1, w2 = (jac[3:] @ v).tolist()
+                w_n = w0 * n0 + w1 * n1 + w2 * n2
+                w_r = w0 * r0 + w1 * r1 + w2 * r2
+                r_n = r0 * n0 + r1 * n1 + r2 * n2
+                drift += sign * (float(c @ acc) + w_n * w_r - r_n * (w0 * w0 + w1 * w1 + w2 * w2))
+            rate = float(row @ v)
             out.append(PairTerms(float(dist[p]), row, rate, drift))
         return out
 
