@@ -49,6 +49,15 @@ from surena_sim.terrains import get_terrain
 
 TILT_TRUST_RAD = 0.05  # a sole tilted this far from level has its kinematic measurement variance doubled
 
+_E_Z = np.array([0.0, 0.0, 1.0])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Return ``a x b`` of two 3-vectors (``np.cross``'s floating-point operations, without its overhead)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
 
 class KinematicInertialEstimator:
     """Estimates the floating base from the robot's sensors (see the module docstring).
@@ -237,7 +246,7 @@ class KinematicInertialEstimator:
         body = self._foot_body[side]
         lever = R_site.T @ (d.xipos[body] - d.site_xpos[site])
         f = -sensordata[fa : fa + 3] - weight
-        tau = -sensordata[ta : ta + 3] - np.cross(lever, weight)
+        tau = -sensordata[ta : ta + 3] - _cross(lever, weight)
         fz = float(f[2])
         if fz <= 1e-6:
             return np.full(3, np.nan), fz
@@ -311,12 +320,12 @@ class KinematicInertialEstimator:
         if self._aided:
             # velocity-aided: a roll / pitch error shows as an acceleration error of the prediction that the
             # leg kinematics correct: dv/dt = -g (dtheta x e_z), so e_z x dv/dt / g = -dtheta (horizontal)
-            error = R_site.T @ (np.cross(np.array([0.0, 0.0, 1.0]), self._accel_error) / self._g)
+            error = R_site.T @ (_cross(_E_Z, self._accel_error) / self._g)
         elif norm_a > 1e-6:
             up_measured = accel / norm_a
             up_predicted = R_site.T @ np.array([0.0, 0.0, 1.0])
             trust = min(1.0, max(0.0, 1.0 - abs(norm_a - self._g) / 2.0))
-            error = np.cross(up_measured, up_predicted) * trust
+            error = _cross(up_measured, up_predicted) * trust
         else:
             error = np.zeros(3)
         correction = self.kp * error
@@ -387,7 +396,7 @@ class KinematicInertialEstimator:
             if self._rock:
                 omega_foot = self._jacr @ d.qvel
                 self._point_in_foot[s] = self._point_in_foot[s] + R_foot.T @ (
-                    self._rock_radius * np.cross(omega_foot, z_sole) * dt
+                    self._rock_radius * _cross(omega_foot, z_sole) * dt
                 )
         self._P = 0.5 * (P + P.T)
         accel_error = (X[3:6] - self._v) / dt
