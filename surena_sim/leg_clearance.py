@@ -128,6 +128,24 @@ def closest_points(
     return a0 + d1 * s[:, None], b0 + d2 * t[:, None]
 
 
+def distance_lower_bound(
+    distance_m: float,
+    min_distance_m: float,
+    rate_mps: float,
+    drift_mps2: float,
+    horizon_s: float,
+    acc_max: float,
+) -> float:
+    """Return the lower bound on ``J qdd`` that keeps ``d + d' T + d'' T^2 / 2 >= d_min`` over ``T``.
+
+    With ``d'' = J qdd + drift``: ``J qdd >= min(2 (d_min - d - d' T) / T^2, acc_max) - drift``; the cap
+    makes an already violated distance a bounded push back, not an infeasible problem. Units: [m], [m/s],
+    [m/s^2], [s].
+    """
+    demand = 2.0 / (horizon_s * horizon_s) * (min_distance_m - distance_m - rate_mps * horizon_s)
+    return min(demand, acc_max) - drift_mps2
+
+
 class PairTerms(NamedTuple):
     """One capsule pair's distance and its derivatives' terms this tick."""
 
@@ -180,6 +198,14 @@ class LegClearance:
             p1 = np.array([c.p1_in_body for c in caps])
             radius = np.array([c.radius_m for c in caps])
             self._caps[side] = (ids, p0, p1, radius)
+        # every (lifted, stance) capsule pair, per lifted side: indices into the two sides' capsules
+        self._pairs = {}
+        for swing, stance in (("left", "right"), ("right", "left")):
+            if swing in self._caps and stance in self._caps:
+                ii, jj = np.meshgrid(
+                    np.arange(len(self._caps[swing][0])), np.arange(len(self._caps[stance][0])), indexing="ij"
+                )
+                self._pairs[swing] = (ii.ravel(), jj.ravel())
         self.last_min_distance_m = np.inf
 
     def _world(self, data: pin.Data, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -199,8 +225,7 @@ class LegClearance:
         stance_side = "left" if swing_side == "right" else "right"
         ia, a0, a1, ra = self._world(data, swing_side)
         ib, b0, b1, rb = self._world(data, stance_side)
-        ii, jj = np.meshgrid(np.arange(len(ia)), np.arange(len(ib)), indexing="ij")
-        ii, jj = ii.ravel(), jj.ravel()
+        ii, jj = self._pairs[swing_side]
         pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
         gap = pa - pb
         centre = np.linalg.norm(gap, axis=1)
@@ -237,11 +262,15 @@ class LegClearance:
         Rows beyond the pairs within ``activation_m`` are left free (zero row, ``-inf`` bound).
         """
         nv = self.model.nv
-        T = self.horizon_s
-        scale = 2.0 / (T * T)
         C[:, :nv] = 0.0
         lower[:] = -np.inf
         for k, pair in enumerate(self.closest_pairs(data, v, swing_side)):
             C[k, :nv] = pair.row
-            demand = scale * (self.min_distance_m - pair.distance_m - pair.rate_mps * T)
-            lower[k] = min(demand, self.acc_max) - pair.drift_mps2
+            lower[k] = distance_lower_bound(
+                pair.distance_m,
+                self.min_distance_m,
+                pair.rate_mps,
+                pair.drift_mps2,
+                self.horizon_s,
+                self.acc_max,
+            )

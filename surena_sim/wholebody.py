@@ -57,7 +57,7 @@ import numpy as np
 import pinocchio as pin
 
 from surena_sim.controller import BalanceCommand
-from surena_sim.leg_clearance import Capsule, LegClearance
+from surena_sim.leg_clearance import Capsule, LegClearance, distance_lower_bound
 from surena_sim.state import GRAVITY_MPS2
 from surena_sim.wholebody_qp import ProxQpWorkspace, TorqueMap, WbcProblem
 
@@ -321,8 +321,8 @@ class _Layout:
         self.n = nv + 3 * p
         self.rows = [6 if c.kind == "area" else 5 if c.kind == "line" else 3 for c in contacts]
         self.n_eq = 6 + sum(self.rows)
-        self.swing_row = 2 * self.na + 5 * p  # the lifted foot's separation and clearance rows
-        # the lifted sole's floor clearance, then the leg-clearance rows (written by WholeBodyLayer)
+        # the lifted leg's rows, last: the sole's floor clearance, then the leg clearance (WholeBodyLayer)
+        self.swing_row = 2 * self.na + 5 * p
         self.n_in = self.swing_row + (1 + gains.leg_clearance_rows if swing_side is not None else 0)
         self.A = np.zeros((self.n_eq, self.n))
         self.b = np.zeros(self.n_eq)
@@ -737,14 +737,16 @@ class WholeBodyQpBuilder:
         clearance, :mod:`surena_sim.leg_clearance`) are written by :class:`WholeBodyLayer`.
         """
         g = self.gains
-        jac = terms.frame_jacobian[swing_side]
-        vel = terms.frame_velocity[swing_side]
-        T = g.swing_horizon_s
-        s_up = float(terms.frame_position[swing_side][2]) + float(vel[2]) * T
         r0 = lay.swing_row
-        lay.C[r0, : self.nv] = jac[2]
-        demand = 2.0 / (T * T) * (self.swing_floor_z_m + g.swing_clearance_m - s_up)
-        lay.l[r0] = min(demand, g.swing_acc_max) - float(terms.frame_drift[swing_side][2])
+        lay.C[r0, : self.nv] = terms.frame_jacobian[swing_side][2]
+        lay.l[r0] = distance_lower_bound(
+            float(terms.frame_position[swing_side][2]),
+            self.swing_floor_z_m + g.swing_clearance_m,
+            float(terms.frame_velocity[swing_side][2]),
+            float(terms.frame_drift[swing_side][2]),
+            g.swing_horizon_s,
+            g.swing_acc_max,
+        )
 
 
 def _complement(axis: np.ndarray) -> np.ndarray:
@@ -863,11 +865,9 @@ class WholeBodyLayer:
         problem, torque_map = self.builder.build(
             terms, v, q, contacts, command, self.targets, angular_momentum, swing_side
         )
-        if swing_side is not None:
-            r0 = self.builder.layout(contacts, swing_side).swing_row + 1
-            rows = slice(r0, r0 + self.gains.leg_clearance_rows)
-            if self.leg_clearance is not None:
-                self.leg_clearance.write(self.terms.data, v, swing_side, problem.C[rows], problem.l[rows])
+        if swing_side is not None and self.leg_clearance is not None:
+            rows = slice(problem.C.shape[0] - self.gains.leg_clearance_rows, None)  # the layout's last rows
+            self.leg_clearance.write(self.terms.data, v, swing_side, problem.C[rows], problem.l[rows])
         self.last_terms_us = (built - start) * 1e6
         self.last_build_us = (time.perf_counter() - built) * 1e6
         self.last_problem = problem

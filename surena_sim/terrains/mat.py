@@ -6,20 +6,13 @@ feet stand on it with the whole sole, as on the floor; the mat sinks a few milli
 
 from __future__ import annotations
 
-import mujoco
-import numpy as np
-
-from surena_sim.terrains.base import Terrain
+from surena_sim.terrains.floor import Floor
 
 
-class Mat(Terrain):
-    """Soft foam mat (``models/terrain/mat.xml``): area contact, every stance, soft contact."""
+class Mat(Floor):
+    """Soft foam mat (``models/terrain/mat.xml``): area contact, soft; the floor's stances (it is wide)."""
 
     name = "mat"
     supports = ("both", "left", "right")
     support_geom = "mat"
     description = "soft 4 cm foam mat (solref 0.05 s), area contact (both feet or one)"
-
-    def stance_target_xy(self, model: mujoco.MjModel, geom_id: int, stand_sole_xy: np.ndarray) -> np.ndarray:
-        """One-foot stance keeps the stance sole where it was in the standing keyframe (the mat is wide)."""
-        return stand_sole_xy
