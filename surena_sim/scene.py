@@ -23,6 +23,7 @@ timestep, and computes the initial state:
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -56,6 +57,8 @@ class Scene:
         friction: sole / terrain sliding friction coefficient.
         support_height_m: height of the stance support's top (0 floor, beam top, rock apex), in [m].
         support_geom_id: geom the stance sole(s) stand on (floor plane, beam box or rock sphere).
+        support_collision_geom_id: the geom the soles collide with there (``support_geom_id``, or its
+            collision twin: the beam's mesh).
         terrain_geom_ids: every terrain geom.
         robot_geom_ids: every robot geom.
         sole_geom_ids, foot_body_ids, sole_site_ids, ankle_site_ids: per side ``"left"`` / ``"right"``.
@@ -89,6 +92,7 @@ class Scene:
     root_body_id: int = 1
     torso_body_id: int = -1
     robot: RobotDescription | None = None
+    support_collision_geom_id: int = -1
 
     @property
     def support_geom_type(self) -> int:
@@ -189,6 +193,7 @@ def build_scene(
         friction=float(friction),
         support_height_m=support_height,
         support_geom_id=support_geom_id,
+        support_collision_geom_id=model.geom(TERRAIN_PREFIX + kind.collision_geom).id,
         robot=robot,
         **ids,
     )
@@ -311,25 +316,45 @@ def _stance_qpos(
     return qpos
 
 
+def _yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescription, side: str) -> str | None:
+    """Return the leg's hinge most nearly vertical at ``data`` (its hip yaw); ``None`` past 25 deg."""
+    best, best_z = None, math.cos(math.radians(25.0))
+    for name in robot.leg(side).joints:
+        z = abs(float(data.xaxis[model.joint(name).id][2]))
+        if z > best_z:
+            best, best_z = name, z
+    return best
+
+
 def _level_sole(
     model: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescription, qpos: np.ndarray, side: str
 ) -> np.ndarray | None:
-    """Turn ``side``'s ankle (pitch, and roll if it has one) until its sole is level; ``None`` if it is."""
+    """Level ``side``'s sole with its ankle, and point it along world x with its hip yaw; ``None`` if it is.
+
+    The ankle turns in pitch (and roll if it has one) until the sole is level, the hip yaw (the leg's most
+    vertical hinge) until the sole's x axis lies along world x, the beam's axis: a robot whose hip axes are
+    not parallel (the Menagerie G1) turns its foot by a few hundredths of a radian about z in the lean.
+    """
     leg = robot.leg(side)
     site = model.site(leg.sole_site).id
-    adrs = [_jadr(model, j) for j in (leg.ankle_pitch, leg.ankle_roll) if j]
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    yaw = _yaw_joint(model, data, robot, side)
+    adrs = [_jadr(model, j) for j in (leg.ankle_pitch, leg.ankle_roll, yaw) if j]
 
     def tilt(q: np.ndarray) -> np.ndarray:
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
-        return data.site_xmat[site].reshape(3, 3)[:2, 2].copy()  # the sole normal's x, y in the world
+        rot = data.site_xmat[site].reshape(3, 3)
+        # the sole normal's x, y and the sole's x axis's y, in the world
+        return np.array([rot[0, 2], rot[1, 2], rot[1, 0]]) if yaw else rot[:2, 2].copy()
 
     q = qpos.copy()
     err = tilt(q)
     if np.linalg.norm(err) < 1e-9:
         return None
     for _ in range(20):
-        J = np.empty((2, len(adrs)))
+        J = np.empty((len(err), len(adrs)))
         for k, adr in enumerate(adrs):
             dq = q.copy()
             dq[adr] += 1e-6
@@ -340,7 +365,7 @@ def _level_sole(
         err = tilt(q)
         if np.linalg.norm(err) < 1e-10:
             break
-    if np.linalg.norm(err) > 1e-6:
+    if np.linalg.norm(err[:2]) > 1e-6:
         why = "" if leg.ankle_roll else " (its leg has no ankle roll)"
         raise ModelError(
             f"robot {robot.name}: cannot stand on the {side} foot with the sole flat and the pelvis"

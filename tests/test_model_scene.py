@@ -33,8 +33,10 @@ def test_initial_state_stands_at_rest_on_the_support(terrain, support):
     # only the stance soles touch the terrain, and each of them does
     touching = {int(g) for i in range(data.ncon) for g in data.contact[i].geom} - set(scene.terrain_geom_ids)
     assert touching == {scene.sole_geom_ids[s] for s in scene.stance_sides}
-    # the weight is carried by the support geom
-    support_contacts = [i for i in range(data.ncon) if scene.support_geom_id in data.contact[i].geom]
+    # the weight is carried by the support geom (through its collision geom)
+    support_contacts = [
+        i for i in range(data.ncon) if scene.support_collision_geom_id in data.contact[i].geom
+    ]
     assert len(support_contacts) == data.ncon
     # soles flat, on the support top (within the static penetration, < 3 mm)
     for side in scene.stance_sides:
@@ -117,7 +119,8 @@ def test_scene_ids_are_consistent():
     assert m.body(scene.foot_body_ids["right"]).name == rb.foot_body("right")
     assert m.site(scene.ankle_site_ids["left"]).name == rb.ankle_site("left")
     assert m.sensor_adr[m.sensor(rb.ankle_torque_sensor("right")).id] == scene.ankle_torque_adr["right"]
-    assert {m.geom(g).name for g in scene.terrain_geom_ids} == {"terrain/floor", "terrain/beam"}
+    assert {m.geom(g).name for g in scene.terrain_geom_ids} == {"terrain/floor", "terrain/beam", "terrain/beam_collision"}
+    assert m.geom(scene.support_collision_geom_id).name == "terrain/beam_collision"
     assert set(scene.robot_geom_ids).isdisjoint(scene.terrain_geom_ids)
     assert len(scene.robot_geom_ids) + len(scene.terrain_geom_ids) == m.ngeom
     assert scene.robot_model.nq == m.nq

@@ -156,6 +156,8 @@ def test_no_include_frame_equality_and_contact_settings(model, xml_root):
     for kind in ("floor", "lumber", "rock"):
         t = mujoco.MjModel.from_xml_path(str(terrain_xml(kind)))
         for g in range(t.ngeom):
+            if t.geom_contype[g] == 0 and t.geom_conaffinity[g] == 0:
+                continue  # a shape drawn and measured, colliding through a twin (the lumber's beam box)
             assert t.geom_contype[g] == 1 and t.geom_conaffinity[g] == 2
             assert t.geom_margin[g] == 0
 

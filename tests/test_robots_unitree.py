@@ -103,14 +103,13 @@ def test_paper_push_scaled_to_the_g1_mass():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="not met with the default estimator's model adaptation: the G1 ends paper-rock with the torso at"
-    " 0.105 rad (limit 0.1); it recovers with estimator.adapt_model=false and with the ground-truth state",
-    strict=False,
-)
-def test_g1_paper_rock_with_the_push_scaled_to_its_mass(tmp_path):
-    result = run("paper-rock", overrides=["robot.name=unitree_g1", "robot.scale_push=true"], out_dir=tmp_path)
-    assert result.recovered, result.summary["failure"]
+@pytest.mark.parametrize("scenario", ["paper-rock", "paper-lumber"])
+def test_g1_paper_one_foot_push_scaled_to_its_mass(tmp_path, scenario):
+    result = run(scenario, overrides=["robot.name=unitree_g1", "robot.scale_push=true"], out_dir=tmp_path)
+    s = result.summary
+    assert result.recovered, s["failure"]
+    # the stance foot stays put on the rock's point / the beam's strip (no spin, no roll-off)
+    assert s["foot_slip_m"] < 0.01 and s["foot_tilt_rad"] < 0.1
 
 
 @pytest.mark.parametrize(
@@ -135,6 +134,8 @@ def test_placed_on_the_terrain_at_rest(name, terrain, support):
     assert np.abs(data.qacc).max() < 0.5
     for side in scene.stance_sides:
         assert data.site_xmat[scene.sole_site_ids[side]][8] == pytest.approx(1.0, abs=1e-6)  # flat
+        if scene.swing_sides:  # on one foot the sole points along x, the beam's axis (not turned about z)
+            assert data.site_xmat[scene.sole_site_ids[side]][3] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_h1_cannot_stand_on_one_flat_foot():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -77,3 +78,39 @@ def test_quiet_stance_on_the_mat(tmp_path):
     result = run("quiet-stance", overrides=["terrain.kind=mat", "duration=2"], out_dir=tmp_path)
     assert result.recovered, result.summary["failure"]
     assert result.summary["final_cp_error_m"] < 0.005
+
+
+def test_a_sole_across_the_beam_keeps_its_four_contacts_while_it_rocks():
+    """A 33 kg sole box resting across the lumber beam, rocked by small roll / pitch / yaw moments.
+
+    MuJoCo's box-box collider drops such a sole from four contact points to one between two steps (the load
+    then jumps between 60 and 930 N); the beam's collision mesh keeps all four and the load steady.
+    """
+    spec = mujoco.MjSpec.from_file(str(get_terrain("lumber").model_path()))
+    foot = spec.worldbody.add_body(name="foot", pos=[0.0, 0.0, 0.1 + 0.015 - 1e-4])
+    foot.add_freejoint()
+    foot.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.085, 0.03, 0.015], mass=33.0, contype=2, conaffinity=1
+    )
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10.0
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    body = model.body("foot").id
+    counts, loads = [], []
+    for k in range(3000):
+        t = k * model.opt.timestep
+        data.xfrc_applied[body, 3:] = [2.0 * np.sin(8.2 * t), 3.0 * np.sin(4.4 * t), 0.5 * np.sin(1.9 * t)]
+        mujoco.mj_step(model, data)
+        if t > 0.5:
+            counts.append(data.ncon)
+            loads.append(sum(_normal_force(model, data, i) for i in range(data.ncon)))
+    weight = 33.0 * 9.81
+    assert min(counts) >= 3
+    assert max(abs(f - weight) for f in loads) < 0.05 * weight
+
+
+def _normal_force(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> float:
+    force = np.zeros(6)
+    mujoco.mj_contactForce(model, data, i, force)
+    return float(force[0])

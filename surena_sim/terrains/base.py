@@ -39,7 +39,10 @@ class Terrain:
     Attributes:
         name: the kind, as ``[terrain] kind`` names it.
         supports: the stances it hosts.
-        support_geom: name of the geom (in the terrain file) the stance sole(s) stand on.
+        support_geom: name of the geom (in the terrain file) the stance sole(s) stand on: its shape and pose
+            are the terrain's geometry.
+        support_collision_geom: the geom the soles collide with there (default: ``support_geom`` itself; a
+            twin of it where MuJoCo's collider for that shape is not reliable, see ``lumber``).
         point_contact: the stance sole touches it in one point that rolls with the sole (the rock).
         description: one line for the README / ``list``.
 
@@ -48,8 +51,14 @@ class Terrain:
     name: str = ""
     supports: tuple[str, ...] = ("left", "right")
     support_geom: str = ""
+    support_collision_geom: str = ""
     point_contact: bool = False
     description: str = ""
+
+    @property
+    def collision_geom(self) -> str:
+        """Name of the geom the stance soles collide with (``support_collision_geom`` or ``support_geom``)."""
+        return self.support_collision_geom or self.support_geom
 
     def model_path(self) -> Path:
         """Path of its MJCF, ``models/terrain/<name>.xml``."""

@@ -21,6 +21,7 @@ class Lumber(Terrain):
 
     name = "lumber"
     support_geom = "beam"
+    support_collision_geom = "beam_collision"  # a mesh of the box: MuJoCo's box-box collider drops contacts
     description = "a 2 cm wide beam, line contact (one foot)"
 
     def footprint_points(self, tracker, data: mujoco.MjData, sole_geom_id: int) -> np.ndarray:
