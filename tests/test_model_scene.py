@@ -119,7 +119,8 @@ def test_scene_ids_are_consistent():
     assert m.body(scene.foot_body_ids["right"]).name == rb.foot_body("right")
     assert m.site(scene.ankle_site_ids["left"]).name == rb.ankle_site("left")
     assert m.sensor_adr[m.sensor(rb.ankle_torque_sensor("right")).id] == scene.ankle_torque_adr["right"]
-    assert {m.geom(g).name for g in scene.terrain_geom_ids} == {"terrain/floor", "terrain/beam", "terrain/beam_collision"}
+    terrain = {m.geom(g).name for g in scene.terrain_geom_ids}
+    assert terrain == {"terrain/floor", "terrain/beam", "terrain/beam_collision"}
     assert m.geom(scene.support_collision_geom_id).name == "terrain/beam_collision"
     assert set(scene.robot_geom_ids).isdisjoint(scene.terrain_geom_ids)
     assert len(scene.robot_geom_ids) + len(scene.terrain_geom_ids) == m.ngeom

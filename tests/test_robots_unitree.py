@@ -34,6 +34,20 @@ def test_g1_as_published_and_adapted():
         assert model.actuator_ctrlrange[a, 1] == pytest.approx(source.jnt_actfrcrange[j, 1])
     assert robot.leg("left").foot_body == "left_ankle_roll_link" and robot.torso_body == "torso_link"
     assert robot.leg("left").ankle_roll == "left_ankle_roll_joint"
+    # the legs collide with each other (as surena3's), each leg's parts not among themselves
+    left, right = (model.geom(robot.leg(side).sole_geom).id for side in ("left", "right"))
+
+    def collide(a: int, b: int) -> bool:
+        return bool(
+            model.geom_contype[a] & model.geom_conaffinity[b]
+            or model.geom_contype[b] & model.geom_conaffinity[a]
+        )
+
+    knee_body = model.joint(robot.leg("left").knee).bodyid[0]
+    left_knee = next(
+        g for g in range(model.ngeom) if model.geom_bodyid[g] == knee_body and model.geom_contype[g]
+    )
+    assert collide(left, right) and collide(left_knee, right) and not collide(left_knee, left)
     params = rb.robot_params(robot=robot)
     # the sole box spans the 4 spheres' centres (x -0.05 .. 0.12, y -0.03 .. 0.03)
     assert (params.foot_length_m, params.foot_width_m) == pytest.approx((0.17, 0.06))

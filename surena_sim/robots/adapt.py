@@ -15,7 +15,9 @@ Adaptation (each change is listed in ``RobotDescription.adaptations``; ``surena-
 
 - every actuator becomes a torque motor (gear 1) whose control range is its joint's force range
   (``actuatorfrcrange``, else the actuator's ``forcerange``): position / velocity servos are never kept;
-- robot geoms collide with the terrain only (``contype 2`` / ``conaffinity 1``, as ``surena3``), margin 0;
+- robot geoms collide with the terrain (``contype 2`` / ``conaffinity 1``, as ``surena3``), margin 0, and
+  the two legs with each other (below their first two bodies, the hip links at the pelvis; the soles
+  included): left ``contype 6`` / ``conaffinity 9``, right ``10`` / ``5``, as ``surena3``'s legs;
 - a foot that collides through spheres, capsules or meshes gets a sole box spanning their ground contact
   points (sphere centres, capsule ends, mesh box corners at the bottom), as low as their lowest point; their
   own collisions are turned off (the box replaces them, it does not add to them);
@@ -51,6 +53,10 @@ FLAT_TOLERANCE_RAD = 0.01
 """A keyframe whose soles tilt more than this, or differ in height by more than 2 mm, is not used."""
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
+LEG_COLLISION_BITS = {"left": (6, 9), "right": (10, 5)}
+"""Per leg (contype, conaffinity): each leg touches the terrain (bits 1 / 2) and the other leg (bit 4 / 8)."""
+LEG_SKIPPED_BODIES = 2
+"""The first bodies of a leg (its hip links, next to the pelvis) keep the terrain-only bits."""
 
 
 def _fail(name: str, problem: str) -> ModelError:
@@ -326,7 +332,15 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
         if int(model.geom_bodyid[g]) != 0 and _colliding(model, g):
             gs.contype, gs.conaffinity, gs.margin = ROBOT_CONTYPE, ROBOT_CONAFFINITY, 0.0
             robot_geoms += 1
-    notes.append(f"{robot_geoms} robot collision geoms: contype 2 / conaffinity 1 (terrain only), margin 0")
+    notes.append(f"{robot_geoms} robot collision geoms: contype 2 / conaffinity 1 (the terrain), margin 0")
+    leg_geoms = 0
+    for side, leg in zip(SIDES, legs, strict=True):
+        bodies = set(leg["chain"][LEG_SKIPPED_BODIES:])
+        for g, gs in enumerate(geom_specs):
+            if int(model.geom_bodyid[g]) in bodies and _colliding(model, g):
+                gs.contype, gs.conaffinity = LEG_COLLISION_BITS[side]
+                leg_geoms += 1
+    notes.append(f"{leg_geoms} leg collision geoms also collide with the other leg (as surena3's legs)")
 
     leg_roles = []
     for side, leg in zip(SIDES, legs, strict=True):
@@ -354,7 +368,8 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
         sole.type = mujoco.mjtGeom.mjGEOM_BOX
         sole.size = half
         sole.pos = centre
-        sole.contype, sole.conaffinity, sole.margin = ROBOT_CONTYPE, ROBOT_CONAFFINITY, 0.0
+        sole.contype, sole.conaffinity = LEG_COLLISION_BITS[side]
+        sole.margin = 0.0
         sole.condim = 3
         sole.solref = np.array([0.01, 1.0])
         sole.friction = np.array([1.0, 0.005, 0.0001])
