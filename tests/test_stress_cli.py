@@ -146,6 +146,9 @@ def test_sigkill_then_resume_loses_and_redoes_nothing(tmp_path) -> None:
         (["--resume", "--out", "/nonexistent/nowhere"], "--resume"),
         (["--controller", "no_such_controller"], "no_such_controller"),
         (["--backend", "dask", "--workers", "0"], "--workers"),
+        (["--push-body", "nowhere"], "--push-body: unknown body 'nowhere'"),
+        (["--push-body", "torso", "--push-point", "0,0"], "--push-point"),
+        (["--push-point", "0,0,0.1"], "--push-point: a push at the CoM"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(extra, message, capsys) -> None:
@@ -190,3 +193,19 @@ def test_vary_writes_robustness_per_value_and_resumes(tmp_path, capsys) -> None:
     capsys.readouterr()
     assert main([*args, "--resume"]) == 0
     assert capsys.readouterr().out.count("(0 runs simulated") == 2
+
+
+def test_a_sweep_pushes_where_it_is_told():
+    from surena_sim.runner import resolve_scenario
+    from surena_sim.stress import sweep
+
+    base = resolve_scenario("quiet-stance", None, [])
+    settings = sweep.StressSettings(
+        controller="cp_mpc", angles_deg=(90.0,), push_body="torso", push_point_m=(0.0, 0.0, 0.2)
+    )
+    push = sweep.stress_scenario(base, settings, 90.0, 0.15, 100.0).pushes[0]
+    assert push.body == "torso" and push.point == (0.0, 0.0, 0.2) and push.duration == 0.15
+    assert push.force == pytest.approx((0.0, 100.0, 0.0), abs=1e-9)
+    assert settings.to_json()["push_body"] == "torso"
+    # a CoM sweep's settings are those written before the push site existed (old journals resume)
+    assert "push_body" not in sweep.StressSettings(controller="cp_mpc").to_json()

@@ -62,6 +62,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--durations", metavar="S,S,...", default=None, help="sweep several push durations (the impulse view)"
     )
     p.add_argument(
+        "--push-body",
+        metavar="BODY",
+        default="com",
+        help="where the push acts: com (default, the paper's), pelvis, torso or a body of the robot model",
+    )
+    p.add_argument(
+        "--push-point",
+        metavar="X,Y,Z",
+        default=None,
+        help="point of application in --push-body's frame, in m (default: its origin)",
+    )
+    p.add_argument(
         "--max-force",
         metavar="N",
         type=float,
@@ -155,6 +167,7 @@ def _main(args: argparse.Namespace) -> int:
         durations = (args.push_duration if args.push_duration is not None else sweep.DEFAULT_PUSH_DURATION_S,)
     if args.workers is not None and args.workers < 1:
         raise SurenaError(f"--workers: must be >= 1, got {args.workers}")
+    push_body, push_point = _push_site(args, scenario)
     settings = sweep.StressSettings(
         controller=scenario.controller.name,
         angles_deg=angles,
@@ -162,6 +175,8 @@ def _main(args: argparse.Namespace) -> int:
         settle_s=args.settle,
         max_force_N=args.max_force,
         tolerance_N=args.tolerance,
+        push_body=push_body,
+        push_point_m=push_point,
     )
     out_dir = args.out or Path("runs") / f"stress-{scenario.name}-{scenario.controller.name}"
     if args.resume and vary is None and not (out_dir / "journal.jsonl").exists():
@@ -203,6 +218,24 @@ def _main(args: argparse.Namespace) -> int:
         if name in paths:
             print(f"{name}: {paths[name]}")
     return 0
+
+
+def _push_site(args: argparse.Namespace, scenario) -> tuple[str, tuple[float, float, float]]:
+    """Validate ``--push-body`` / ``--push-point`` against the scenario's robot."""
+    from surena_sim.scenario import PUSH_ROLES, robot_body_names
+    from surena_sim.stress import sweep
+
+    body = args.push_body
+    if body not in PUSH_ROLES and body not in robot_body_names(scenario.robot.ref, scenario.robot.overrides):
+        raise SurenaError(
+            f"--push-body: unknown body {body!r} (valid: {', '.join(PUSH_ROLES)} or a robot body)"
+        )
+    if args.push_point is None:
+        return body, (0.0, 0.0, 0.0)
+    point = sweep.parse_floats(args.push_point, "--push-point")
+    if len(point) != 3:
+        raise SurenaError(f"--push-point: give X,Y,Z in m, got {args.push_point!r}")
+    return body, (float(point[0]), float(point[1]), float(point[2]))
 
 
 def _vary(args: argparse.Namespace, key: str, vary: list, settings, out_dir: Path, backend) -> int:

@@ -7,7 +7,8 @@ serial, process-pool and Dask sweeps try the same forces and give identical resu
 appended to the journal before the next one of its direction is submitted; ``resume`` replays the journal and
 submits only what is missing.
 
-A stress run is the base scenario with its pushes replaced by one horizontal push at the CoM,
+A stress run is the base scenario with its pushes replaced by one horizontal push at the CoM (or at a point of
+a body: ``push_body`` / ``push_point_m``),
 ``force = F (cos a, sin a, 0)`` from ``push_start_s`` for ``push_duration_s``, and a duration of
 ``push_start_s + push_duration_s + settle_s`` (at least the 5 s after the push the verdict requires).
 """
@@ -74,6 +75,9 @@ class StressSettings:
         max_force_N: upper end of every search, in [N]; ``None``: ``max_force_factor`` x the bound.
         max_force_factor: upper end as a multiple of the direction's bound (when ``max_force_N`` is None).
         tolerance_N: final bisection interval, in [N].
+        push_body: where the push acts: ``"com"`` (the paper's; default), ``"pelvis"``, ``"torso"`` or a body
+            of the robot model (as ``push[].body``).
+        push_point_m: point of application in that body's frame, shape ``(3,)`` in [m] (not for the CoM).
 
     """
 
@@ -85,6 +89,8 @@ class StressSettings:
     max_force_N: float | None = None
     max_force_factor: float = DEFAULT_MAX_FORCE_FACTOR
     tolerance_N: float = DEFAULT_TOLERANCE_N
+    push_body: str = "com"
+    push_point_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not self.angles_deg:
@@ -99,6 +105,12 @@ class StressSettings:
             raise SurenaError(f"max_force_factor must be > 0, got {self.max_force_factor}")
         if self.push_start_s < 0 or self.settle_s <= 0:
             raise SurenaError("push start must be >= 0 and settle time > 0")
+        if len(self.push_point_m) != 3 or not all(math.isfinite(x) for x in self.push_point_m):
+            raise SurenaError(f"--push-point: give 3 finite numbers X,Y,Z in [m], got {self.push_point_m}")
+        if self.push_body == "com" and any(self.push_point_m):
+            raise SurenaError(
+                "--push-point: a push at the CoM has no point of application (give --push-body)"
+            )
 
     def to_json(self) -> dict[str, Any]:
         """Return the settings as a JSON object."""
@@ -111,6 +123,12 @@ class StressSettings:
             "max_force_N": self.max_force_N,
             "max_force_factor": self.max_force_factor,
             "tolerance_N": self.tolerance_N,
+            # only off the CoM, so journals of CoM sweeps written before these keys still resume
+            **(
+                {"push_body": self.push_body, "push_point_m": list(self.push_point_m)}
+                if self.push_body != "com"
+                else {}
+            ),
         }
 
 
@@ -214,6 +232,8 @@ def stress_scenario(
         start=settings.push_start_s,
         duration=float(push_duration_s),
         force=(float(force_N * d[0]), float(force_N * d[1]), 0.0),
+        body=settings.push_body,
+        point=tuple(float(x) for x in settings.push_point_m),
     )
     duration = settings.push_start_s + push_duration_s + settings.settle_s
     return dataclasses.replace(base, pushes=(push,), duration=float(duration))
