@@ -76,6 +76,9 @@ class SupportTracker:
         self._sole_of_geom = np.full(model.ngeom, -1, dtype=int)
         self._sole_of_geom[list(self._all_sole_ids)] = self._all_sole_ids
         self._last: SupportPolygon | None = None
+        #: a memo of the sole corners per ``(id(data), sole geom)`` while one state is read (``None``: off;
+        #: see :meth:`memo_corners`): the plant's estimate asks for the same corners several times a tick
+        self.corner_memo: dict[tuple[int, int], np.ndarray] | None = None
         #: per side, whether that sole touched the terrain at the last :meth:`support_polygon` call
         self.touching: dict[str, bool] = {"left": False, "right": False}
         self._last_points = np.empty((0, 2))
@@ -100,7 +103,19 @@ class SupportTracker:
         return pos[sole == sole_geom_id]
 
     def sole_corners_in_world(self, data: mujoco.MjData, sole_geom_id: int) -> np.ndarray:
-        """Return the four bottom corners of a sole box, shape ``(4, 3)`` in [m]."""
+        """Return the four bottom corners of a sole box, shape ``(4, 3)`` in [m] (do not modify it).
+
+        With :attr:`corner_memo` set (the caller guarantees ``data`` does not change meanwhile) the corners
+        of one ``(data, sole)`` are computed once and the same array is returned again.
+        """
+        memo = self.corner_memo
+        if memo is not None:
+            key = (id(data), int(sole_geom_id))
+            corners = memo.get(key)
+            if corners is None:
+                R = data.geom_xmat[sole_geom_id].reshape(3, 3)
+                corners = memo[key] = data.geom_xpos[sole_geom_id] + self._corner_scale[key[1]] @ R.T
+            return corners
         R = data.geom_xmat[sole_geom_id].reshape(3, 3)
         return data.geom_xpos[sole_geom_id] + self._corner_scale[int(sole_geom_id)] @ R.T
 

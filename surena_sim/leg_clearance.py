@@ -190,6 +190,7 @@ class LegClearance:
         self.horizon_s = float(horizon_s)
         self.acc_max = float(acc_max)
         self._caps = {}
+        self._frames: dict[str, tuple[list[int], np.ndarray]] = {}
         for side, caps in capsules.items():
             ids = [int(model.getFrameId(c.frame)) for c in caps]
             if any(i >= model.nframes for i in ids):
@@ -198,6 +199,9 @@ class LegClearance:
             p1 = np.array([c.p1_in_body for c in caps])
             radius = np.array([c.radius_m for c in caps])
             self._caps[side] = (ids, p0, p1, radius)
+            # the distinct frames (a box gives two capsules on one body), and each capsule's among them
+            unique = list(dict.fromkeys(ids))
+            self._frames[side] = (unique, np.array([unique.index(i) for i in ids], dtype=int))
         # every (lifted, stance) capsule pair, per lifted side: indices into the two sides' capsules
         self._pairs = {}
         for swing, stance in (("left", "right"), ("right", "left")):
@@ -210,8 +214,10 @@ class LegClearance:
 
     def _world(self, data: pin.Data, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         ids, p0, p1, radius = self._caps[side]
-        rot = np.array([data.oMf[i].rotation for i in ids])  # (n, 3, 3)
-        pos = np.array([data.oMf[i].translation for i in ids])
+        unique, index = self._frames[side]
+        placements = [data.oMf[i] for i in unique]
+        rot = np.array([m.rotation for m in placements])[index]  # (n, 3, 3)
+        pos = np.array([m.translation for m in placements])[index]
         w0 = pos + np.einsum("nij,nj->ni", rot, p0)
         w1 = pos + np.einsum("nij,nj->ni", rot, p1)
         return ids, w0, w1, radius
@@ -233,6 +239,9 @@ class LegClearance:
         self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
         model = self.model
         out = []
+        # per frame of this tick: its Jacobian, drift acceleration, origin and angular velocity (a frame
+        # carries several capsules and appears in several pairs: each is computed once)
+        frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]]] = {}
         for p in np.argsort(dist)[: self.rows].tolist():
             if dist[p] > self.activation_m:
                 break
@@ -240,14 +249,18 @@ class LegClearance:
             row = np.zeros(model.nv)
             drift = 0.0
             for fid, point, sign in ((ia[int(ii[p])], pa[p], 1.0), (ib[int(jj[p])], pb[p], -1.0)):
-                jac = pin.getFrameJacobian(model, data, fid, _LWA)
-                acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-                r0, r1, r2 = (point - data.oMf[fid].translation).tolist()
+                terms = frames.get(fid)
+                if terms is None:
+                    jac = pin.getFrameJacobian(model, data, fid, _LWA)
+                    acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+                    w = tuple((jac[3:] @ v).tolist())
+                    terms = frames[fid] = (jac, acc, data.oMf[fid].translation, w)
+                jac, acc, origin, (w0, w1, w2) = terms
+                r0, r1, r2 = (point - origin).tolist()
                 # c = [n, r x n]: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
                 # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
                 c = np.array([n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0])
                 row += sign * (c @ jac)
-                w0, w1, w2 = (jac[3:] @ v).tolist()
                 w_n = w0 * n0 + w1 * n1 + w2 * n2
                 w_r = w0 * r0 + w1 * r1 + w2 * r2
                 r_n = r0 * n0 + r1 * n1 + r2 * n2

@@ -33,7 +33,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from surena_sim.state import StateEstimate
 
@@ -94,6 +93,11 @@ class ModelAdaptation:
         self._trunk_joint = int(frame.parentJoint)
         self._trunk_rotation_in_joint = np.array(frame.placement.rotation)
         self._nominal = [(float(i.mass), np.array(i.lever), np.array(i.inertia)) for i in pin_model.inertias]
+        # the model's inertias, written in place each adapted tick (the lever changes on the trunk only)
+        self._inertias = pin_model.inertias
+        self._scaled = [
+            (self._inertias[j], m, lever, inertia) for j, (m, lever, inertia) in enumerate(self._nominal)
+        ]
         self.nominal_mass_kg = float(sum(m for m, _, _ in self._nominal))
         self._trunk_mass = self._nominal[self._trunk_joint][0]
         self._previous_momentum: np.ndarray | None = None
@@ -138,7 +142,8 @@ class ModelAdaptation:
             k_l = self.dt / (gains.momentum_filter_s + self.dt)
             self._previous_momentum = previous + k_l * (momentum - previous)
         fz = float(estimate.ground_reaction_force_in_world[2])
-        speed = float(np.linalg.norm(estimate.com_velocity_in_world))
+        velocity = estimate.com_velocity_in_world
+        speed = math.sqrt(float(velocity.dot(velocity)))  # np.linalg.norm's sqrt(v . v)
         self.quiet = (
             previous is not None
             and fz > gains.min_load_fraction * self.mass_kg * self.g
@@ -154,7 +159,7 @@ class ModelAdaptation:
         delta = np.array([-residual[1], residual[0]]) / fz  # c_true - c_model, world x / y
         k_com = self.dt / gains.com_time_constant_s
         offset = self.com_offset_in_world + k_com * delta
-        norm = float(np.linalg.norm(offset))
+        norm = math.sqrt(float(offset.dot(offset)))  # np.linalg.norm's sqrt(v . v)
         if norm > gains.max_com_offset_m:
             offset *= gains.max_com_offset_m / norm
         self.com_offset_in_world = offset
@@ -170,9 +175,12 @@ class ModelAdaptation:
 
     def _apply(self) -> None:
         s = self.mass_scale
-        for j, (mass, lever, inertia) in enumerate(self._nominal):
+        # in place: the same values as ``model.inertias[j] = pin.Inertia(mass * s, lever, inertia * s)``
+        for j, (body, mass, _, inertia) in enumerate(self._scaled):
             if j == 0:
                 continue
-            if j == self._trunk_joint:
-                lever = lever + self._trunk_rotation_in_joint @ self.trunk_offset_in_body
-            self.model.inertias[j] = pin.Inertia(mass * s, lever, inertia * s)
+            body.mass = mass * s
+            body.inertia = inertia * s
+        trunk = self._trunk_joint
+        lever = self._nominal[trunk][1] + self._trunk_rotation_in_joint @ self.trunk_offset_in_body
+        self._scaled[trunk][0].lever = lever

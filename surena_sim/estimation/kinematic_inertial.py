@@ -41,15 +41,31 @@ import math
 
 import mujoco
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 from surena_sim import robot as rb
 from surena_sim.estimation.sensors import SensorReadings
 from surena_sim.scene import Scene
 from surena_sim.terrains import get_terrain
 
+_lapack_solve = _umath_linalg.solve  # the gufunc behind ``np.linalg.solve`` (matrix right-hand side)
+
 TILT_TRUST_RAD = 0.05  # a sole tilted this far from level has its kinematic measurement variance doubled
 
 _E_Z = np.array([0.0, 0.0, 1.0])
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for float64 matrices, the same LAPACK call without its per-call set-up.
+
+    A non-finite result (a singular ``a``) is redone by ``np.linalg.solve``, which raises as before.
+    """
+    x = _lapack_solve(a, b, signature="dd->d")
+    if not np.isfinite(x).all():
+        return np.linalg.solve(a, b)
+    return x
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -149,6 +165,7 @@ class KinematicInertialEstimator:
         support = scene.support_geom_id
         self._rock_centre = model.geom_pos[support].copy()
         self._rock_radius = float(model.geom_size[support][0]) if self._rock else 0.0
+        self._R_body = np.zeros(9)
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
         self._quat = np.array([1.0, 0.0, 0.0, 0.0])
@@ -306,11 +323,11 @@ class KinematicInertialEstimator:
             q = self._joint_filter(q)
         r_vel = self.r_vel if readings.joint_velocity_radps is not None else self.r_vel_quantised
         # 2. translation prediction with the previous attitude
-        R_body = np.zeros(9)
+        R_body = self._R_body
         mujoco.mju_quat2Mat(R_body, self._quat)
         R_site = R_body.reshape(3, 3) @ self._R_site_in_body
         accel = readings.accel_in_imu
-        norm_a = float(np.linalg.norm(accel))
+        norm_a = math.sqrt(float(accel.dot(accel)))  # what np.linalg.norm computes for a vector
         a_world = R_site @ accel + self._gravity if norm_a > 1e-6 else np.zeros(3)
         self._v = self._v + dt * a_world
         self._p = self._p + dt * self._v
@@ -323,7 +340,7 @@ class KinematicInertialEstimator:
             error = R_site.T @ (_cross(_E_Z, self._accel_error) / self._g)
         elif norm_a > 1e-6:
             up_measured = accel / norm_a
-            up_predicted = R_site.T @ np.array([0.0, 0.0, 1.0])
+            up_predicted = R_site.T @ _E_Z
             trust = min(1.0, max(0.0, 1.0 - abs(norm_a - self._g) / 2.0))
             error = _cross(up_measured, up_predicted) * trust
         else:
@@ -378,18 +395,18 @@ class KinematicInertialEstimator:
                 target = self._anchor_in_world[s] + self._rock_radius * z_sole
                 # position: isotropic; velocity: only the sole-normal component of the contact point's
                 # velocity is zero (the sole rolls on the sphere); along the sole it may slip
-                R[0:3, 0:3] = self.r_pos * np.eye(3)
+                R[0:3, 0:3] = self.r_pos * _EYE3
                 nn = np.outer(z_sole, z_sole)
-                R[3:6, 3:6] = r_vel * nn + self.r_vel_slip * (np.eye(3) - nn)
+                R[3:6, 3:6] = r_vel * nn + self.r_vel_slip * (_EYE3 - nn)
             else:
                 R0, p0 = self._anchor_pose[s]
                 target = p0 + R0 @ self._point_in_foot[s]
                 tilt = math.acos(max(-1.0, min(1.0, float(z_sole[2]))))
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
-                R[0:3, 0:3] = self.r_pos * scale * np.eye(3)
-                R[3:6, 3:6] = r_vel * scale * np.eye(3)
+                R[0:3, 0:3] = self.r_pos * scale * _EYE3
+                R[3:6, 3:6] = r_vel * scale * _EYE3
             Y = np.concatenate([target - point, -v_point])
-            K = np.linalg.solve(P + R, P).T  # P (P + R)^-1, both symmetric
+            K = _solve(P + R, P).T  # P (P + R)^-1, both symmetric
             X = X + K @ Y
             P = P - K @ P
             any_measured = True

@@ -77,6 +77,11 @@ from surena_sim.wholebody import FootContact, WholeBodyGains, WholeBodyLayer
 _LOG = logging.getLogger(__name__)
 
 
+def _norm3(x: np.ndarray) -> float:
+    """``float(np.linalg.norm(x))`` of a float vector: the same ``sqrt(x . x)``, without its overhead."""
+    return math.sqrt(float(x.dot(x)))
+
+
 @functools.lru_cache(maxsize=1)
 def _reference_mass_kg() -> float:
     """Mass of the robot the default gains were tuned on (the built-in ``surena3``), in [kg]."""
@@ -479,6 +484,22 @@ class MujocoPlant:
         (:class:`SensorModel`) through the base estimator; the simulator's truth is estimated alongside
         (noise-free, the true model) for the verdict and the estimate's error.
         """
+        # every sole corner asked for while this tick's states are read is computed once (one memo for
+        # the estimator's and the truth's trackers: keyed by the data, the geometry is the scene's)
+        memo: dict = {}
+        trackers = [self.tracker] + (
+            [] if self.truth_estimator is None else [self.truth_estimator.support_tracker]
+        )
+        for tracker in trackers:
+            tracker.corner_memo = memo
+        try:
+            return self._estimate_now(push)
+        finally:
+            for tracker in trackers:
+                tracker.corner_memo = None
+
+    def _estimate_now(self, push: np.ndarray) -> StateEstimate:
+        """:meth:`_make_estimate` itself (the trackers' corner memo set)."""
         if self._kinematic:
             readings = self.sensors.read(self.data)
             sense = self.base_estimator.update(readings)  # type: ignore[union-attr]
@@ -501,7 +522,7 @@ class MujocoPlant:
         support = self._footprint(sense) if self.support_from_geometry else None
         estimate = self.estimator.estimate(sense, push if self.oracle else None, support)
         if self.adaptation is not None:
-            rate = float(np.linalg.norm(sense.qvel[3:6]))
+            rate = _norm3(sense.qvel[3:6])
             trunk = sense.xmat[self._torso].reshape(3, 3)
             if self.adaptation.update(estimate, rate, trunk):
                 self._set_model_mass(self.adaptation.mass_kg)
@@ -514,8 +535,8 @@ class MujocoPlant:
         z_true = self.data.xmat[self._root].reshape(3, 3)[:, 2]
         self._truth = truth
         self._error = (
-            float(np.linalg.norm(estimate.com_in_world - truth.com_in_world)),
-            float(np.linalg.norm(estimate.com_velocity_in_world - truth.com_velocity_in_world)),
+            _norm3(estimate.com_in_world - truth.com_in_world),
+            _norm3(estimate.com_velocity_in_world - truth.com_velocity_in_world),
             float(math.acos(max(-1.0, min(1.0, float(z_est @ z_true))))),
         )
         return estimate
