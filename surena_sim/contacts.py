@@ -186,6 +186,24 @@ class SupportTracker:
             return np.empty((0, 2))
         return chunks[0] if len(chunks) == 1 else np.concatenate(chunks, axis=0)
 
+    def update_touching(self, data: mujoco.MjData) -> dict[str, bool]:
+        """Update :attr:`touching` exactly as :meth:`points_in_world` does, without building the points.
+
+        For a caller that has its support polygon already and needs only which soles touch. Returns
+        :attr:`touching`.
+        """
+        sole, _ = self._contact_soles(data)
+        soles_in_contact = set(sole.tolist())
+        for side, g in zip(("left", "right"), self._all_sole_ids, strict=True):
+            stance = g in self._sole_ids
+            touching = g in soles_in_contact
+            if self._point_contact and stance:
+                touching = touching or self._rock_apex_and_gap(data, g)[1] <= FALLBACK_GAP_M
+            elif not touching and stance and self._sole_gap(data, g) <= FALLBACK_GAP_M:
+                touching = len(self._fallback(data, g)) > 0
+            self.touching[side] = touching
+        return self.touching
+
     def _rock_apex_and_gap(self, data: mujoco.MjData, sole_geom_id: int) -> tuple[np.ndarray, float]:
         """Return the rock point (:meth:`rock_point_in_world`, shape ``(3,)``) and :meth:`_sole_gap` [m]."""
         rot = data.geom_xmat[sole_geom_id]

@@ -185,7 +185,7 @@ class StateEstimator:
         if support is None:
             support = tracker.support_polygon(data)  # also updates support_tracker.touching
         else:
-            tracker.points_in_world(data)  # updates support_tracker.touching
+            tracker.update_touching(data)  # which soles touch, as support_polygon would say
         touching = tracker.touching
         wrenches: dict[str, FootWrench] = {}
         cx, cy, cz = com.tolist()

@@ -131,3 +131,31 @@ def test_clip_polygon_to_box():
     strip = clip_polygon_to_box(rot, -5, 5, -1e-3, 1e-3)
     half_chord = 1.0 / c  # the rotated square's chord along x through its centre
     assert strip[:, 0].max() == pytest.approx(half_chord, abs=5e-3)
+
+
+@pytest.mark.parametrize(
+    ("terrain", "stance"), [("floor", "both"), ("floor", "left"), ("lumber", "right"), ("rock", "left")]
+)
+def test_update_touching_says_what_points_in_world_says(terrain, stance):
+    """The points-free touching update (the estimate's, given a support polygon) against the full one,
+    over heights from pressed in to clear of the fallback gap, with the feet shifted and tilted."""
+    scene = build_scene(terrain, stance)
+    model = scene.model
+    data = scene.make_data()
+    q0 = data.qpos.copy()
+    full, lean = SupportTracker(scene), SupportTracker(scene)
+    rng = np.random.default_rng(4)
+    seen = set()
+    for dz in np.linspace(-0.002, 0.012, 15):
+        for _ in range(4):
+            data.qpos[:] = q0
+            data.qpos[2] += dz
+            data.qpos[0:2] += rng.uniform(-0.02, 0.02, 2)
+            for joint in ("left_ankle_roll", "right_ankle_pitch", "left_hip_roll"):
+                data.qpos[model.joint(joint).qposadr[0]] += rng.uniform(-0.05, 0.05)
+            mujoco.mj_forward(model, data)
+            full.points_in_world(data)
+            want = dict(full.touching)
+            assert lean.update_touching(data) == want
+            seen.add(tuple(want.values()))
+    assert len(seen) > 1  # both touching and lifted soles were compared
