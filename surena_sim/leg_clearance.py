@@ -24,7 +24,6 @@ import numpy as np
 import pinocchio as pin
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_EPS = 1e-12  # squared lengths (and their products) below this count as zero
 
 
 class Capsule(NamedTuple):
@@ -129,30 +128,6 @@ def closest_points(
     return a0 + d1 * s[:, None], b0 + d2 * t[:, None]
 
 
-def _closest_points_of_segments(
-    a0: np.ndarray, d1: np.ndarray, b0: np.ndarray, d2: np.ndarray, a: np.ndarray, e: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`closest_points` of segments ``a0 + s d1``, ``b0 + t d2`` (``s, t`` in [0, 1]), none a point.
-
-    ``a = |d1|^2`` and ``e = |d2|^2`` (all > 0) are given: a capsule's length is fixed. Shapes ``(K, 3)``
-    and ``(K,)``; the same clamped solution in fewer array operations (this runs every tick).
-    """
-    r = a0 - b0
-    f = np.einsum("ij,ij->i", d2, r)
-    c = np.einsum("ij,ij->i", d1, r)
-    b = np.einsum("ij,ij->i", d1, d2)
-    denom = a * e - b * b
-    s = np.where(denom > _EPS, (b * f - c * e) / np.maximum(denom, _EPS), 0.0)  # 0: parallel segments
-    np.maximum(s, 0.0, out=s)
-    np.minimum(s, 1.0, out=s)
-    t = (b * s + f) / e
-    t_clamped = np.minimum(np.maximum(t, 0.0), 1.0)
-    # t outside [0, 1]: clamp it and recompute s
-    s_again = np.minimum(np.maximum((t_clamped * b - c) / a, 0.0), 1.0)
-    s = np.where(t_clamped != t, s_again, s)
-    return a0 + d1 * s[:, None], b0 + d2 * t_clamped[:, None]
-
-
 def distance_lower_bound(
     distance_m: float,
     min_distance_m: float,
@@ -235,40 +210,14 @@ class LegClearance:
                     np.arange(len(self._caps[swing][0])), np.arange(len(self._caps[stance][0])), indexing="ij"
                 )
                 self._pairs[swing] = (ii.ravel(), jj.ravel())
-        # per lifted side, what the per-tick search needs, fixed: both sides' frames (one fetch a tick), each
-        # capsule's frame among them, its first end and its axis (first to second end) in its body
-        self._search = {}
-        for swing, (ii, jj) in self._pairs.items():
-            stance = "left" if swing == "right" else "right"
-            frames = list(dict.fromkeys(self._caps[swing][0] + self._caps[stance][0]))
-            ids = self._caps[swing][0] + self._caps[stance][0]
-            first = np.concatenate([self._caps[swing][1], self._caps[stance][1]])
-            axis = np.concatenate([self._caps[swing][2], self._caps[stance][2]]) - first
-            length2 = np.einsum("ij,ij->i", axis, axis)
-            n_swing = len(self._caps[swing][0])
-            ia, ib = ii, jj + n_swing  # the pairs as indices into the stacked capsules
-            radii = self._caps[swing][3][ii] + self._caps[stance][3][jj]
-            self._search[swing] = (
-                frames,
-                np.array([frames.index(i) for i in ids], dtype=int),
-                first,
-                axis,
-                ia,
-                ib,
-                length2[ia],
-                length2[ib],
-                radii,
-                bool(np.all(length2 > _EPS)),  # no capsule is a point: the fast closest points apply
-            )
         self.last_min_distance_m = np.inf
 
     def _world(self, data: pin.Data, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Frame ids, segment ends in the world (two ``(n, 3)``) and radii of one side's capsules."""
         ids, p0, p1, radius = self._caps[side]
         unique, index = self._frames[side]
-        placements = np.array([data.oMf[i].homogeneous for i in unique])[index]  # (n, 4, 4)
-        rot = placements[:, :3, :3]
-        pos = placements[:, :3, 3]
+        placements = [data.oMf[i] for i in unique]
+        rot = np.array([m.rotation for m in placements])[index]  # (n, 3, 3)
+        pos = np.array([m.translation for m in placements])[index]
         w0 = pos + np.einsum("nij,nj->ni", rot, p0)
         w1 = pos + np.einsum("nij,nj->ni", rot, p1)
         return ids, w0, w1, radius
@@ -280,56 +229,45 @@ class LegClearance:
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
         """
         stance_side = "left" if swing_side == "right" else "right"
-        ia, ib = self._caps[swing_side][0], self._caps[stance_side][0]
+        ia, a0, a1, ra = self._world(data, swing_side)
+        ib, b0, b1, rb = self._world(data, stance_side)
         ii, jj = self._pairs[swing_side]
-        frames, frame_index, first, axis, pa_index, pb_index, a, e, radii, segments = self._search[swing_side]
-        placements = np.array([data.oMf[f].homogeneous for f in frames])[frame_index]  # (n, 4, 4)
-        rot = placements[:, :3, :3]
-        first_w = placements[:, :3, 3] + np.einsum("nij,nj->ni", rot, first)
-        axis_w = np.einsum("nij,nj->ni", rot, axis)
-        a0, d1, b0, d2 = first_w[pa_index], axis_w[pa_index], first_w[pb_index], axis_w[pb_index]
-        if segments:
-            pa, pb = _closest_points_of_segments(a0, d1, b0, d2, a, e)
-        else:
-            pa, pb = closest_points(a0, a0 + d1, b0, b0 + d2)
+        pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
         gap = pa - pb
-        centre = np.sqrt(np.einsum("ij,ij->i", gap, gap))
-        dist = centre - radii
+        centre = np.linalg.norm(gap, axis=1)
+        dist = centre - ra[ii] - rb[jj]
         self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
-        chosen = [p for p in np.argsort(dist)[: self.rows].tolist() if dist[p] <= self.activation_m]
-        if not chosen:
-            return []
-        k = len(chosen)
-        n = gap[chosen] / np.maximum(centre[chosen], 1e-9)[:, None]  # (k, 3) unit normals, b to a
-        # both ends of every chosen pair at once: rows 0..k-1 the lifted capsule (+), k..2k-1 the stance one
-        frame_of = [ia[int(ii[p])] for p in chosen] + [ib[int(jj[p])] for p in chosen]
-        points = np.concatenate([pa[chosen], pb[chosen]])  # (2k, 3)
-        normals = np.concatenate([n, n])
-        # each frame's Jacobian, drift and origin once (a frame carries several capsules and pairs)
-        unique = list(dict.fromkeys(frame_of))
         model = self.model
-        jac_u = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in unique])  # (u, 6, nv)
-        acc_u = np.array([pin.getFrameClassicalAcceleration(model, data, f, _LWA).vector for f in unique])
-        origin_u = np.array([data.oMf[f].translation for f in unique])
-        which = np.array([unique.index(f) for f in frame_of])
-        jac, acc = jac_u[which], acc_u[which]
-        r = points - origin_u[which]  # (2k, 3): the closest point from its frame's origin
-        # c = [n, r x n]: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
-        # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
-        c = np.empty((2 * k, 6))
-        c[:, :3] = normals
-        (r0, r1, r2), (n0, n1, n2) = r.T, normals.T
-        c[:, 3], c[:, 4], c[:, 5] = r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0  # r x n
-        rows_2k = np.einsum("pi,pin->pn", c, jac)  # (2k, nv)
-        w = (jac_u[:, 3:] @ v)[which]  # (2k, 3) angular velocity of each point's frame
-        w_n = np.einsum("pi,pi->p", w, normals)
-        w_r = np.einsum("pi,pi->p", w, r)
-        r_n = np.einsum("pi,pi->p", r, normals)
-        drift_2k = np.einsum("pi,pi->p", c, acc) + w_n * w_r - r_n * np.einsum("pi,pi->p", w, w)
-        row = rows_2k[:k] - rows_2k[k:]
-        drift = (drift_2k[:k] - drift_2k[k:]).tolist()
-        rate = (row @ v).tolist()
-        return [PairTerms(float(dist[p]), row[i], rate[i], drift[i]) for i, p in enumerate(chosen)]
+        out = []
+        # per frame of this tick: its Jacobian, drift acceleration, origin and angular velocity (a frame
+        # carries several capsules and appears in several pairs: each is computed once)
+        frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]]] = {}
+        for p in np.argsort(dist)[: self.rows].tolist():
+            if dist[p] > self.activation_m:
+                break
+            n0, n1, n2 = (gap[p] / max(float(centre[p]), 1e-9)).tolist()
+            row = np.zeros(model.nv)
+            drift = 0.0
+            for fid, point, sign in ((ia[int(ii[p])], pa[p], 1.0), (ib[int(jj[p])], pb[p], -1.0)):
+                terms = frames.get(fid)
+                if terms is None:
+                    jac = pin.getFrameJacobian(model, data, fid, _LWA)
+                    acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+                    w = tuple((jac[3:] @ v).tolist())
+                    terms = frames[fid] = (jac, acc, data.oMf[fid].translation, w)
+                jac, acc, origin, (w0, w1, w2) = terms
+                r0, r1, r2 = (point - origin).tolist()
+                # c = [n, r x n]: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
+                # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
+                c = np.array([n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0])
+                row += sign * (c @ jac)
+                w_n = w0 * n0 + w1 * n1 + w2 * n2
+                w_r = w0 * r0 + w1 * r1 + w2 * r2
+                r_n = r0 * n0 + r1 * n1 + r2 * n2
+                drift += sign * (float(c @ acc) + w_n * w_r - r_n * (w0 * w0 + w1 * w1 + w2 * w2))
+            rate = float(row @ v)
+            out.append(PairTerms(float(dist[p]), row, rate, drift))
+        return out
 
     def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
         """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.

@@ -1,8 +1,7 @@
-"""The per-tick fast paths (issue 12) against the straightforward numpy computations they replace.
+"""The per-tick fast paths (issue 12) against the straightforward computations they replace.
 
-Each fast path (float algebra instead of small numpy products, a LAPACK call without its set-up, in-place
-model writes, a per-tick memo) is compared with the plain formula at states taken from a closed-loop run
-on each terrain, so the states are the ones the hot path sees.
+Each fast path (a LAPACK call without its set-up, in-place model writes, a per-tick memo) must give the
+same bits as the plain call; the memo is checked at states taken from a closed-loop run on each terrain.
 """
 
 from __future__ import annotations
@@ -18,10 +17,6 @@ from surena_sim.estimation.adaptation import ModelAdaptation
 from surena_sim.plants import robot_params_for
 from surena_sim.plants.mujoco import MujocoPlant
 from surena_sim.scenario import Push, Scenario, StanceSpec, TerrainSpec
-
-
-def _cross(a, b):
-    return np.cross(a, b)
 
 
 @pytest.fixture(scope="module", params=[("floor", "both"), ("rock", "right"), ("lumber", "left")])
@@ -42,33 +37,6 @@ def pushed_plant(request):
     for _ in range(250):
         est = plant.step(ctrl.step(est), scenario.pushes).estimate
     return plant
-
-
-def test_foot_cop_and_normal_force_equal_the_matrix_formulas(pushed_plant) -> None:
-    """The base estimator's F/T algebra on floats against R^T, cross products and the sole frame in numpy."""
-    est = pushed_plant.base_estimator
-    d = est.data
-    sensordata = d.sensordata
-    g = pushed_plant.model.opt.gravity
-    for side in est._stance:
-        site, body = est._ankle_site[side], est._foot_body[side]
-        R_site = d.site_xmat[site].reshape(3, 3)
-        pos, R_in_foot, h = est._ankle_in_foot[side]
-        fa, ta = est._force_adr[side], est._torque_adr[side]
-        m = est._foot_mass[side]
-        weight = m * (R_site.T @ g)
-        lever = R_site.T @ (d.xipos[body] - d.site_xpos[site])
-        f = -sensordata[fa : fa + 3] - weight
-        tau = -sensordata[ta : ta + 3] - _cross(lever, weight)
-        want_cop = np.asarray(pos) + np.asarray(R_in_foot) @ np.array(
-            [(h * f[0] - tau[1]) / f[2], (tau[0] + h * f[1]) / f[2], h]
-        )
-        cop, fz = est._cop_in_foot(side, sensordata)
-        assert fz == pytest.approx(f[2], rel=1e-12, abs=1e-9)
-        assert f[2] > 100.0  # a loaded foot: the CoP is defined
-        np.testing.assert_allclose(cop, want_cop, rtol=0, atol=1e-12)
-        want_fn = float(-(R_site @ sensordata[fa : fa + 3])[2] - m * g[2])
-        assert est._ground_normal_force(side, sensordata) == pytest.approx(want_fn, rel=1e-12)
 
 
 def test_kalman_gain_solve_is_numpy_solve() -> None:

@@ -9,12 +9,7 @@ import pinocchio as pin
 import pytest
 
 from surena_sim import robot as rb
-from surena_sim.leg_clearance import (
-    LegClearance,
-    _closest_points_of_segments,
-    closest_points,
-    leg_capsules,
-)
+from surena_sim.leg_clearance import LegClearance, closest_points, leg_capsules
 
 
 def _brute(a0, a1, b0, b1, n=801):
@@ -38,28 +33,6 @@ def test_closest_points_match_brute_force() -> None:
     assert np.all(got <= want + 1e-9)
     step = np.maximum(np.linalg.norm(a1 - a0, axis=1), np.linalg.norm(b1 - b0, axis=1)) / 800
     assert np.all(want - got <= 2 * step + 1e-9)
-
-
-def test_per_tick_closest_points_match_the_general_solution_and_brute_force() -> None:
-    """The per-tick variant (fixed segment lengths given, no point segments) against closest_points and
-    the sampled brute force, parallel segments included."""
-    rng = np.random.default_rng(5)
-    a0, d1, b0, d2 = (rng.normal(size=(300, 3)) for _ in range(4))
-    d2[:20] = 0.7 * d1[:20]  # parallel
-    d2[20:30] = -d1[20:30]  # antiparallel, same length
-    a = np.einsum("ij,ij->i", d1, d1)
-    e = np.einsum("ij,ij->i", d2, d2)
-    pa, pb = _closest_points_of_segments(a0, d1, b0, d2, a, e)
-    qa, qb = closest_points(a0, a0 + d1, b0, b0 + d2)
-    got = np.linalg.norm(pa - pb, axis=1)
-    np.testing.assert_allclose(got, np.linalg.norm(qa - qb, axis=1), rtol=0, atol=1e-12)
-    # the points lie on their segments (parameters in [0, 1])
-    s = np.einsum("ij,ij->i", pa - a0, d1) / a
-    t = np.einsum("ij,ij->i", pb - b0, d2) / e
-    assert np.all((s > -1e-9) & (s < 1 + 1e-9) & (t > -1e-9) & (t < 1 + 1e-9))
-    want = np.array([_brute(a0[i], a0[i] + d1[i], b0[i], b0[i] + d2[i]) for i in range(40)])
-    assert np.all(got[:40] <= want + 1e-9)
-    assert np.all(want - got[:40] <= 2 * np.sqrt(np.maximum(a, e))[:40] / 800 + 1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -131,7 +131,6 @@ class KinematicInertialEstimator:
         #: the estimated state: ``qpos`` / ``qvel`` estimated, kinematics computed, ``sensordata`` as read
         self.data = mujoco.MjData(model)
         self._gravity = model.opt.gravity.copy()
-        self._gravity_xyz = tuple(self._gravity.tolist())
         self._g = float(np.linalg.norm(self._gravity))
         robot = scene.robot if scene.robot is not None else rb.default_robot()
         imu = model.site(robot.imu_site)
@@ -161,9 +160,7 @@ class KinematicInertialEstimator:
             mujoco.mju_quat2Mat(R, model.site_quat[site])
             R = R.reshape(3, 3)
             sole_in_site = R.T @ (model.site_pos[self._sole_site[s]] - model.site_pos[site])
-            # (site position, rotation site -> foot, sole plane height), as floats for the per-tick algebra
-            position = tuple(model.site_pos[site].tolist())
-            self._ankle_in_foot[s] = (position, R.tolist(), float(sole_in_site[2]))
+            self._ankle_in_foot[s] = (model.site_pos[site].copy(), R, float(sole_in_site[2]))
         self._rock = get_terrain(scene.terrain).point_contact
         support = scene.support_geom_id
         self._rock_centre = model.geom_pos[support].copy()
@@ -255,51 +252,31 @@ class KinematicInertialEstimator:
     def _cop_in_foot(self, side: str, sensordata: np.ndarray) -> tuple[np.ndarray, float]:
         """Return the foot's CoP on its sole plane (foot body frame, [m]) and its normal force [N].
 
-        From the ankle F/T sensor, the foot's weight compensated with the estimated orientation. (3-vector
-        algebra on Python floats: numpy's per-call overhead dominates at this size.)
+        From the ankle F/T sensor, the foot's weight compensated with the estimated orientation.
         """
         d = self.data
         site = self._ankle_site[side]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = d.site_xmat[site].tolist()
+        R_site = d.site_xmat[site].reshape(3, 3)
         pos, R_in_foot, h = self._ankle_in_foot[side]
         fa, ta = self._force_adr[side], self._torque_adr[side]
-        gx, gy, gz = self._gravity_xyz
-        m = self._foot_mass[side]
-        # the weight and the lever (foot CoM from the site) in the site frame: R_site^T (.)
-        w0 = m * (r00 * gx + r10 * gy + r20 * gz)
-        w1 = m * (r01 * gx + r11 * gy + r21 * gz)
-        w2 = m * (r02 * gx + r12 * gy + r22 * gz)
-        bx, by, bz = d.xipos[self._foot_body[side]].tolist()
-        sx, sy, sz = d.site_xpos[site].tolist()
-        dx, dy, dz = bx - sx, by - sy, bz - sz
-        l0 = r00 * dx + r10 * dy + r20 * dz
-        l1 = r01 * dx + r11 * dy + r21 * dz
-        l2 = r02 * dx + r12 * dy + r22 * dz
-        s0, s1, s2 = sensordata[fa : fa + 3].tolist()
-        t0, t1 = sensordata[ta : ta + 2].tolist()
-        f0, f1, fz = -s0 - w0, -s1 - w1, -s2 - w2
-        tau0 = -t0 - (l1 * w2 - l2 * w1)
-        tau1 = -t1 - (l2 * w0 - l0 * w2)
+        weight = self._foot_mass[side] * (R_site.T @ self._gravity)  # in the site frame
+        body = self._foot_body[side]
+        lever = R_site.T @ (d.xipos[body] - d.site_xpos[site])
+        f = -sensordata[fa : fa + 3] - weight
+        tau = -sensordata[ta : ta + 3] - _cross(lever, weight)
+        fz = float(f[2])
         if fz <= 1e-6:
             return np.full(3, np.nan), fz
-        x = (h * f0 - tau1) / fz
-        y = (tau0 + h * f1) / fz
-        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R_in_foot
-        px, py, pz = pos
-        return np.array(
-            [
-                px + (a00 * x + a01 * y + a02 * h),
-                py + (a10 * x + a11 * y + a12 * h),
-                pz + (a20 * x + a21 * y + a22 * h),
-            ]
-        ), fz
+        x = (h * f[0] - tau[1]) / fz
+        y = (tau[0] + h * f[1]) / fz
+        return pos + R_in_foot @ np.array([x, y, h]), fz
 
     def _ground_normal_force(self, side: str, sensordata: np.ndarray) -> float:
-        """Return the ground normal force on the foot, ``-(R f)_z - m_f g_z`` from its ankle sensor, [N]."""
-        _, _, _, _, _, _, r20, r21, r22 = self.data.site_xmat[self._ankle_site[side]].tolist()
+        d = self.data
+        R = d.site_xmat[self._ankle_site[side]].reshape(3, 3)
         adr = self._force_adr[side]
-        f0, f1, f2 = sensordata[adr : adr + 3].tolist()
-        return -(r20 * f0 + r21 * f1 + r22 * f2) - self._foot_mass[side] * self._gravity_xyz[2]
+        f_parent = R @ sensordata[adr : adr + 3]
+        return float(-f_parent[2] - self._foot_mass[side] * self._gravity[2])
 
     def set_joint_acceleration_input(self, qdd: np.ndarray | None) -> None:
         """Give the joint accelerations the whole-body layer planned for the torques just sent.
@@ -397,7 +374,7 @@ class KinematicInertialEstimator:
             body = self._foot_body[s]
             R_foot = d.xmat[body].reshape(3, 3)
             cop, fz = self._cop_in_foot(s, readings.sensordata)
-            cop_ok = fz > 5.0 * self.threshold_N and all(map(math.isfinite, cop.tolist()))
+            cop_ok = fz > 5.0 * self.threshold_N and np.isfinite(cop).all()
             if self._rock:
                 # the sole point touching the rock is where the ankle sensor puts the foot's CoP (a point
                 # contact): this also follows a sole creeping (slipping) over the rock
