@@ -237,36 +237,51 @@ class LegClearance:
         centre = np.linalg.norm(gap, axis=1)
         dist = centre - ra[ii] - rb[jj]
         self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
-        model = self.model
-        out = []
-        # per frame of this tick: its Jacobian, drift acceleration, origin and angular velocity (a frame
-        # carries several capsules and appears in several pairs: each is computed once)
-        frames: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]]] = {}
+        chosen = []
         for p in np.argsort(dist)[: self.rows].tolist():
             if dist[p] > self.activation_m:
                 break
+            chosen.append(p)
+        if not chosen:
+            return []
+        model, nv = self.model, self.model.nv
+        # the two ends of each chosen pair (2 i: the lifted capsule's point, 2 i + 1: the stance one's); each
+        # frame's Jacobian, drift and origin fetched once (a frame carries several capsules and pairs)
+        frame_of = []
+        for p in chosen:
+            frame_of += [ia[int(ii[p])], ib[int(jj[p])]]
+        unique = list(dict.fromkeys(frame_of))
+        which = [unique.index(f) for f in frame_of]
+        jac_u = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in unique])  # (u, 6, nv)
+        acc_u = np.array([pin.getFrameClassicalAcceleration(model, data, f, _LWA).vector for f in unique])
+        w_u = np.matmul(jac_u[:, 3:], v).tolist()  # each frame's angular velocity, the bits of J[3:] @ v
+        origin_u = [data.oMf[f].translation for f in unique]
+        # c = [n, r x n] per end: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
+        # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
+        c = np.empty((len(frame_of), 6))
+        geometry = []
+        for i, p in enumerate(chosen):
             n0, n1, n2 = (gap[p] / max(float(centre[p]), 1e-9)).tolist()
-            row = np.zeros(model.nv)
+            for e, point in ((2 * i, pa[p]), (2 * i + 1, pb[p])):
+                r0, r1, r2 = (point - origin_u[which[e]]).tolist()
+                c[e] = (n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0)
+                geometry.append((n0, n1, n2, r0, r1, r2))
+        # per end c @ J and c . [a; alpha], stacked (the same BLAS products as one call per end)
+        c_jac = np.matmul(c[:, None, :], jac_u[which])[:, 0, :]
+        c_acc = np.matmul(c[:, None, :], acc_u[which][:, :, None])[:, 0, 0].tolist()
+        out = []
+        for i, p in enumerate(chosen):
+            row = np.zeros(nv)
             drift = 0.0
-            for fid, point, sign in ((ia[int(ii[p])], pa[p], 1.0), (ib[int(jj[p])], pb[p], -1.0)):
-                terms = frames.get(fid)
-                if terms is None:
-                    jac = pin.getFrameJacobian(model, data, fid, _LWA)
-                    acc = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-                    w = tuple((jac[3:] @ v).tolist())
-                    terms = frames[fid] = (jac, acc, data.oMf[fid].translation, w)
-                jac, acc, origin, (w0, w1, w2) = terms
-                r0, r1, r2 = (point - origin).tolist()
-                # c = [n, r x n]: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
-                # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
-                c = np.array([n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0])
-                row += sign * (c @ jac)
+            for e, sign in ((2 * i, 1.0), (2 * i + 1, -1.0)):
+                n0, n1, n2, r0, r1, r2 = geometry[e]
+                w0, w1, w2 = w_u[which[e]]
+                row += sign * c_jac[e]
                 w_n = w0 * n0 + w1 * n1 + w2 * n2
                 w_r = w0 * r0 + w1 * r1 + w2 * r2
                 r_n = r0 * n0 + r1 * n1 + r2 * n2
-                drift += sign * (float(c @ acc) + w_n * w_r - r_n * (w0 * w0 + w1 * w1 + w2 * w2))
-            rate = float(row @ v)
-            out.append(PairTerms(float(dist[p]), row, rate, drift))
+                drift += sign * (c_acc[e] + w_n * w_r - r_n * (w0 * w0 + w1 * w1 + w2 * w2))
+            out.append(PairTerms(float(dist[p]), row, float(row @ v), drift))
         return out
 
     def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:

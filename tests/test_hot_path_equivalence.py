@@ -92,3 +92,63 @@ def test_corner_memo_gives_the_corners_of_each_state(pushed_plant) -> None:
     half = plant.model.geom_size[sole]
     corner = truth.geom_xpos[sole] + R @ np.array([half[0], half[1], -half[2]])
     assert np.min(np.linalg.norm(fresh[id(truth)] - corner, axis=1)) < 1e-12
+
+
+def _pairs_one_by_one(lc, data, v, swing_side):
+    """The leg-clearance rows computed pair by pair, end by end (the plain loop the batched one replaces)."""
+    from surena_sim.leg_clearance import _LWA, closest_points
+
+    stance_side = "left" if swing_side == "right" else "right"
+    ia, a0, a1, ra = lc._world(data, swing_side)
+    ib, b0, b1, rb_ = lc._world(data, stance_side)
+    ii, jj = lc._pairs[swing_side]
+    pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
+    gap = pa - pb
+    centre = np.linalg.norm(gap, axis=1)
+    dist = centre - ra[ii] - rb_[jj]
+    out = []
+    for p in np.argsort(dist)[: lc.rows].tolist():
+        if dist[p] > lc.activation_m:
+            break
+        n0, n1, n2 = (gap[p] / max(float(centre[p]), 1e-9)).tolist()
+        row, drift = np.zeros(lc.model.nv), 0.0
+        for fid, point, sign in ((ia[int(ii[p])], pa[p], 1.0), (ib[int(jj[p])], pb[p], -1.0)):
+            jac = pin.getFrameJacobian(lc.model, data, fid, _LWA)
+            acc = pin.getFrameClassicalAcceleration(lc.model, data, fid, _LWA).vector
+            r0, r1, r2 = (point - data.oMf[fid].translation).tolist()
+            c = np.array([n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0])
+            row += sign * (c @ jac)
+            w0, w1, w2 = (jac[3:] @ v).tolist()
+            w_n, w_r = w0 * n0 + w1 * n1 + w2 * n2, w0 * r0 + w1 * r1 + w2 * r2
+            r_n = r0 * n0 + r1 * n1 + r2 * n2
+            drift += sign * (float(c @ acc) + w_n * w_r - r_n * (w0 * w0 + w1 * w1 + w2 * w2))
+        out.append((float(dist[p]), row, float(row @ v), drift))
+    return out
+
+
+def test_batched_leg_clearance_rows_are_the_pair_by_pair_bits() -> None:
+    """On random lifted-leg postures and velocities the batched rows equal the one-by-one loop bit for bit."""
+    from surena_sim.leg_clearance import LegClearance, leg_capsules
+
+    mj, model = rb.load_mujoco_model(), rb.pinocchio_model()
+    capsules = {s: leg_capsules(mj, f"{s}_hip_yaw_link") for s in rb.SIDES}
+    lc = LegClearance(model, capsules, rows=4, activation_m=0.3)
+    data = model.createData()
+    rng = np.random.default_rng(9)
+    q0 = rb.mj_to_pin_q(mj.key("stand").qpos.copy())
+    compared = 0
+    for trial in range(25):
+        q = q0.copy()
+        q[7:] += rng.normal(scale=0.15, size=model.nq - 7)
+        v = rng.normal(scale=0.5, size=model.nv)
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        side = "left" if trial % 2 else "right"
+        got = lc.closest_pairs(data, v, side)
+        want = _pairs_one_by_one(lc, data, v, side)
+        assert len(got) == len(want)
+        for pair, (dist, row, rate, drift) in zip(got, want, strict=True):
+            assert pair.distance_m == dist and pair.rate_mps == rate and pair.drift_mps2 == drift
+            np.testing.assert_array_equal(pair.row, row)
+            compared += 1
+    assert compared > 25  # most postures have pairs within reach
