@@ -59,7 +59,7 @@ import pinocchio as pin
 from surena_sim.controller import BalanceCommand
 from surena_sim.leg_clearance import Capsule, LegClearance, distance_lower_bound
 from surena_sim.state import GRAVITY_MPS2
-from surena_sim.wholebody_qp import ProxQpWorkspace, TorqueMap, WbcProblem
+from surena_sim.wholebody_qp import ProxQpWorkspace, TorqueMap, WbcProblem, WbcSolution
 
 _LOG = logging.getLogger(__name__)
 
@@ -106,11 +106,17 @@ class WholeBodyGains:
         w_qdd_reg, w_force_reg: Tikhonov regularisation on accelerations and forces (per N^2).
         contact_kd: velocity damping on the stance-foot acceleration constraints, in [1/s].
         limit_margin_rad: joints are kept this far inside their range, in [rad].
+        knee_min_flex_rad: the joint-limit rows keep each knee at least this bent, in [rad] (0: only the
+            margin); a straight knee is a singularity of the CoM height
+            (:func:`surena_sim.plants.mujoco.knee_range_kept_bent`).
         limit_horizon_s: the joint-limit rows bound ``qdd`` so that ``q + v T + qdd T^2 / 2`` stays in range.
         limit_qdd_max: largest acceleration a joint-limit row may demand, in [rad/s^2].
         friction_margin: the pyramid uses ``friction * friction_margin / sqrt(2)`` (inscribed in the cone).
         fz_max: upper bound on each point's normal force, in [N].
         fallback_decay: factor on the last good torques per failed tick.
+        relax_joint_limits_on_failure: when a solve fails, solve again without the joint-limit rows
+            (torque limits and contacts kept) before falling back to the decayed torques: near a range the
+            joint-limit rows can ask for more than the motors give and make the problem infeasible.
 
     """
 
@@ -147,11 +153,13 @@ class WholeBodyGains:
     w_force_reg: float = 1e-6
     contact_kd: float = 20.0
     limit_margin_rad: float = 0.05
+    knee_min_flex_rad: float = 0.15
     limit_horizon_s: float = 0.1
     limit_qdd_max: float = 500.0
     friction_margin: float = 0.9
     fz_max: float = 5000.0
     fallback_decay: float = 0.9
+    relax_joint_limits_on_failure: bool = True
 
 
 class FootContact(NamedTuple):
@@ -829,11 +837,29 @@ class WholeBodyLayer:
         self.last_tau = np.zeros(model.nv - 6)
         self.failures = 0
         self.solves = 0
+        self.relaxed_solves = 0
         self.last_problem: WbcProblem | None = None
         self.last_solve_us = 0.0
         #: time of the last tick's Pinocchio terms / QP assembly, in [us]
         self.last_terms_us = 0.0
         self.last_build_us = 0.0
+
+    def _solve_without_joint_limits(self, problem: WbcProblem, failed: WbcSolution) -> WbcSolution:
+        """Re-solve ``problem`` with its joint-limit rows dropped (after ``failed``, a failed solve).
+
+        Near a joint's range the row ``q + v T + qdd T^2 / 2 <= q_max`` can ask for more deceleration than
+        the motors give: with the torque rows and the contacts the problem is then infeasible and every tick
+        fails until the joint has stopped (the layer went limp for 80 ms at a time near the stress limit).
+        Without those rows the torque limits and contacts stay hard and MuJoCo's own joint limits stop the
+        joint; the tick counts in :attr:`relaxed_solves`.
+        """
+        na = self.nv - 6
+        lower, upper = problem.l.copy(), problem.u.copy()
+        lower[na : 2 * na] = -np.inf
+        upper[na : 2 * na] = np.inf
+        retry = self.workspace.solve(problem._replace(l=lower, u=upper))
+        self.relaxed_solves += int(retry.ok)
+        return retry._replace(solve_us=failed.solve_us + retry.solve_us)
 
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         """Take the current posture, feet and torso as the references; forget the solver state."""
@@ -844,6 +870,7 @@ class WholeBodyLayer:
         self.workspace.reset()
         self.failures = 0
         self.solves = 0
+        self.relaxed_solves = 0
         # the first fallback (before any good solve) is gravity compensation of the joints
         self.last_tau = np.clip(terms.h[6:], self.builder.torque_lower, self.builder.torque_upper)
 
@@ -872,6 +899,8 @@ class WholeBodyLayer:
         self.last_build_us = (time.perf_counter() - built) * 1e6
         self.last_problem = problem
         solution = self.workspace.solve(problem)
+        if not solution.ok and self.gains.relax_joint_limits_on_failure:
+            solution = self._solve_without_joint_limits(problem, solution)
         self.last_solve_us = solution.solve_us
         self.solves += 1
         p_total = (problem.H.shape[0] - self.nv) // 3

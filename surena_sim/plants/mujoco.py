@@ -107,6 +107,28 @@ def gains_for_mass(mass_kg: float) -> WholeBodyGains:
     )
 
 
+def knee_range_kept_bent(
+    knee_range: np.ndarray, standing_rad: float, min_flex_rad: float, margin_rad: float
+) -> np.ndarray:
+    """Return a knee's range for the whole-body layer's joint-limit rows, ``[lower, upper]`` in [rad].
+
+    The rows keep a joint ``margin_rad`` inside the range they get; this one narrows the knee's on its
+    straight side so that the rows keep it at least ``min_flex_rad`` bent (bent = the side of the larger
+    range; never straighter than the standing posture ``standing_rad`` allows). A straight knee is a
+    singularity of the CoM height: with both knees straight after a large backward push the layer could no
+    longer lower the hips, so it could not bring the torso back without raising the CoM and held it leaning
+    back 0.68 rad to the end. MuJoCo's own range is unchanged.
+    """
+    lo, hi = float(knee_range[0]), float(knee_range[1])
+    if min_flex_rad <= 0:
+        return np.array([lo, hi])
+    if abs(hi) >= abs(lo):  # bends positive
+        floor = min(min_flex_rad, standing_rad) - margin_rad
+        return np.array([max(lo, floor), hi])
+    floor = max(-min_flex_rad, standing_rad) + margin_rad
+    return np.array([lo, min(hi, floor)])
+
+
 class MujocoPlant:
     """The robot in MuJoCo with the whole-body layer, as a :class:`~surena_sim.plants.base.Plant`.
 
@@ -288,6 +310,13 @@ class MujocoPlant:
         robot = self.robot_description
         for name in robot.leg_joints:
             legs[m.joint(name).dofadr[0] - 6] = True
+        gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
+        for side in SIDES:
+            joint = m.joint(robot.leg(side).knee)
+            bent = float(self.scene.initial_qpos[joint.qposadr[0]])
+            joint_range[joint.dofadr[0] - 6] = knee_range_kept_bent(
+                joint_range[joint.dofadr[0] - 6], bent, gains.knee_min_flex_rad, gains.limit_margin_rad
+            )
         return WholeBodyLayer(
             pin_model,
             {s: robot.leg(s).sole_site for s in SIDES},
@@ -300,7 +329,7 @@ class MujocoPlant:
             if self.scenario.mismatch.friction is None
             else self.scenario.mismatch.friction,
             joint_damping=m.dof_damping.copy(),
-            gains=gains if gains is not None else gains_for_mass(self.true_robot.mass_kg),
+            gains=gains,
             joint_range=joint_range,
             flywheel_inertia=np.asarray(self.robot.flywheel_inertia_kgm2),
             leg_capsules={
