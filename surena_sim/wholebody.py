@@ -106,8 +106,8 @@ class WholeBodyGains:
         w_qdd_reg, w_force_reg: Tikhonov regularisation on accelerations and forces (per N^2).
         contact_kd: velocity damping on the stance-foot acceleration constraints, in [1/s].
         limit_margin_rad: joints are kept this far inside their range, in [rad].
-        knee_min_flex_rad: the joint-limit rows keep each knee at least this bent, in [rad] (0: only the
-            margin); a straight knee is a singularity of the CoM height
+        knee_min_flex_rad: in double support the joint-limit rows keep each knee at least this bent, in
+            [rad] (0: only the margin); a straight knee is a singularity of the CoM height
             (:func:`surena_sim.plants.mujoco.knee_range_kept_bent`).
         limit_horizon_s: the joint-limit rows bound ``qdd`` so that ``q + v T + qdd T^2 / 2`` stays in range.
         limit_qdd_max: largest acceleration a joint-limit row may demand, in [rad/s^2].

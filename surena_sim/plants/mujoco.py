@@ -117,7 +117,9 @@ def knee_range_kept_bent(
     range; never straighter than the standing posture ``standing_rad`` allows). A straight knee is a
     singularity of the CoM height: with both knees straight after a large backward push the layer could no
     longer lower the hips, so it could not bring the torso back without raising the CoM and held it leaning
-    back 0.68 rad to the end. MuJoCo's own range is unchanged.
+    back 0.68 rad to the end. MuJoCo's own range is unchanged. The plant applies it in double support
+    only: on one foot the stance knee's straightening is part of the sideways recoveries (kept bent, a
+    250 N push at 90 deg on the rock swung the legs into each other, 300 N fell).
     """
     lo, hi = float(knee_range[0]), float(knee_range[1])
     if min_flex_rad <= 0:
@@ -311,7 +313,7 @@ class MujocoPlant:
         for name in robot.leg_joints:
             legs[m.joint(name).dofadr[0] - 6] = True
         gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
-        for side in SIDES:
+        for side in SIDES if not self.scene.swing_sides else ():
             joint = m.joint(robot.leg(side).knee)
             bent = float(self.scene.initial_qpos[joint.qposadr[0]])
             joint_range[joint.dofadr[0] - 6] = knee_range_kept_bent(
