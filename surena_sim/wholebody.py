@@ -154,6 +154,7 @@ class WholeBodyGains:
     contact_kd: float = 20.0
     limit_margin_rad: float = 0.05
     knee_min_flex_rad: float = 0.15
+    knee_min_flex_single_rad: float = 0.0
     limit_horizon_s: float = 0.1
     limit_qdd_max: float = 500.0
     friction_margin: float = 0.9

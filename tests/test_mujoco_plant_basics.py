@@ -147,3 +147,37 @@ def test_the_estimate_support_is_the_true_footprint(terrain, support, size) -> N
     np.testing.assert_allclose(
         np.sort(usable.vertices_in_world, axis=0), np.sort(small_convex_hull(believed), axis=0), atol=1e-6
     )
+
+
+def test_knee_range_kept_bent_closed_form() -> None:
+    """The knee's range for the joint-limit rows: narrowed on its straight side only, by the floor less the
+    rows' margin, never past the standing posture, untouched with a zero floor."""
+    from surena_sim.plants.mujoco import knee_range_kept_bent
+
+    kept = knee_range_kept_bent(np.array([-0.05, 2.4]), 0.8, 0.15, 0.05)  # bends positive
+    np.testing.assert_allclose(kept, [0.10, 2.4])  # the rows keep q >= 0.10 + 0.05
+    kept = knee_range_kept_bent(np.array([-2.4, 0.05]), -0.8, 0.15, 0.05)  # bends negative
+    np.testing.assert_allclose(kept, [-2.4, -0.10])
+    kept = knee_range_kept_bent(np.array([-0.05, 2.4]), 0.08, 0.15, 0.05)  # stands straighter than 0.15
+    np.testing.assert_allclose(kept, [0.03, 2.4])
+    kept = knee_range_kept_bent(np.array([0.2, 2.4]), 0.8, 0.15, 0.05)  # the range is already tighter
+    np.testing.assert_allclose(kept, [0.2, 2.4])
+    np.testing.assert_allclose(knee_range_kept_bent(np.array([-0.05, 2.4]), 0.8, 0.0, 0.05), [-0.05, 2.4])
+
+
+def test_knees_kept_bent_in_double_support_only() -> None:
+    """In double support the layer's joint-limit rows keep both knees ``knee_min_flex_rad`` bent; on one foot
+    they keep only the margin from the model's range."""
+    for support, expected in (("both", None), ("right", "range")):
+        plant = MujocoPlant(_scenario("floor", support))
+        m, builder = plant.model, plant.wbc.builder
+        gains = plant.wbc.gains
+        for side in ("left", "right"):
+            joint = m.joint(f"{side}_knee")
+            lower = builder.q_lower[joint.dofadr[0] - 6]
+            want = (
+                gains.knee_min_flex_rad
+                if expected is None
+                else m.jnt_range[joint.id][0] + gains.limit_margin_rad
+            )
+            assert lower == pytest.approx(want)

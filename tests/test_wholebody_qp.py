@@ -158,3 +158,68 @@ def test_failed_solve_falls_back_to_decayed_torques_and_never_nan(monkeypatch: p
     sample = plant.step(cmd, ())
     assert np.all(np.isfinite(plant.data.ctrl))
     assert sample.failure is None
+
+
+def _infeasible_joint_limit_state(plant: MujocoPlant) -> int:
+    """Put the waist pitch 0.1 rad inside its row's limit, turning towards it at 50 rad/s: both bounds of
+    its joint-limit row are then clipped to ``-limit_qdd_max``, pinning its acceleration to -500 rad/s^2,
+    which the rest of the problem cannot meet (the solver fails); returns its index in the actuated order."""
+    m = plant.model
+    j = m.joint("waist_pitch")
+    upper = float(m.jnt_range[j.id][1])
+    plant._q[j.qposadr[0]] = upper - plant.wbc.gains.limit_margin_rad - 0.1
+    plant._v[j.dofadr[0]] = 50.0
+    return int(j.dofadr[0]) - 6
+
+
+def test_failed_solve_is_retried_without_the_joint_limit_rows() -> None:
+    """A problem that fails on a joint-limit row (a joint running into its range) is retried: the layer
+    returns the solution of the same problem without the joint-limit rows, checked against DAQP, every
+    torque inside its limit; with the retry switched off the same state falls back to the decayed torques."""
+    daqp = pytest.importorskip("daqp")
+    import dataclasses
+
+    plant = _plant("rock", "right")
+    joint = _infeasible_joint_limit_state(plant)
+    wbc = plant.wbc
+    strict = wbc.workspace.solve(wbc.builder.build(*_build_args(plant))[0])
+    assert not strict.ok  # the problem with its joint-limit rows is infeasible
+    out, _, _ = _solve(plant)
+    assert out.ok and not out.fallback and wbc.relaxed_solves == 1
+    assert np.all(out.tau >= wbc.builder.torque_lower - 1e-6)
+    assert np.all(out.tau <= wbc.builder.torque_upper + 1e-6)
+    p = wbc.last_problem
+    na = wbc.nv - 6
+    assert not p.l[na + joint] <= out.qdd[6 + joint] <= p.u[na + joint]  # it breaks the dropped row
+    lower = np.where(np.isfinite(p.l), p.l, -1e30)
+    upper = np.where(np.isfinite(p.u), p.u, 1e30)
+    lower[na : 2 * na], upper[na : 2 * na] = -1e30, 1e30
+    A = np.vstack([p.A, p.C])
+    sense = np.concatenate([np.full(len(p.b), 5), np.zeros(len(p.l))]).astype(np.int32)
+    b_upper, b_lower = np.concatenate([p.b, upper]), np.concatenate([p.b, lower])
+    x, _, exitflag, _ = daqp.solve(p.H, p.g, A, b_upper, b_lower, sense)
+    assert exitflag >= 1
+    np.testing.assert_allclose(out.qdd, x[: wbc.nv], atol=1e-3)
+
+    plant = _plant("rock", "right")
+    plant.wbc.gains = dataclasses.replace(plant.wbc.gains, relax_joint_limits_on_failure=False)
+    _infeasible_joint_limit_state(plant)
+    out, _, _ = _solve(plant)
+    assert out.fallback and plant.wbc.relaxed_solves == 0
+
+
+def _build_args(plant: MujocoPlant):
+    est = plant._estimate
+    com = est.com_in_world[:2]
+    command = BalanceCommand(com.copy(), np.array((8.0, 12.0)), com.copy())
+    terms = plant.wbc.terms.compute(plant._q, plant._v)
+    return (
+        terms,
+        plant._v,
+        plant._q,
+        plant.believed_contacts(),
+        command,
+        plant.wbc.targets,
+        np.zeros(3),
+        plant._swing,
+    )

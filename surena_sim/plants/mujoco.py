@@ -313,11 +313,12 @@ class MujocoPlant:
         for name in robot.leg_joints:
             legs[m.joint(name).dofadr[0] - 6] = True
         gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
-        for side in SIDES if not self.scene.swing_sides else ():
+        knee_floor = gains.knee_min_flex_single_rad if self.scene.swing_sides else gains.knee_min_flex_rad
+        for side in self.scene.stance_sides:
             joint = m.joint(robot.leg(side).knee)
             bent = float(self.scene.initial_qpos[joint.qposadr[0]])
             joint_range[joint.dofadr[0] - 6] = knee_range_kept_bent(
-                joint_range[joint.dofadr[0] - 6], bent, gains.knee_min_flex_rad, gains.limit_margin_rad
+                joint_range[joint.dofadr[0] - 6], bent, knee_floor, gains.limit_margin_rad
             )
         return WholeBodyLayer(
             pin_model,
