@@ -109,6 +109,8 @@ class WholeBodyGains:
         knee_min_flex_rad: in double support the joint-limit rows keep each knee at least this bent, in
             [rad] (0: only the margin); a straight knee is a singularity of the CoM height
             (:func:`surena_sim.plants.mujoco.knee_range_kept_bent`).
+        knee_min_flex_single_rad: the same on one foot, for the stance knee (0 by default: kept bent, the
+            250 N sideways push on the rock swung the legs into each other).
         limit_horizon_s: the joint-limit rows bound ``qdd`` so that ``q + v T + qdd T^2 / 2`` stays in range.
         limit_qdd_max: largest acceleration a joint-limit row may demand, in [rad/s^2].
         friction_margin: the pyramid uses ``friction * friction_margin / sqrt(2)`` (inscribed in the cone).
