@@ -52,6 +52,12 @@ TILT_TRUST_RAD = 0.05  # a sole tilted this far from level has its kinematic mea
 _E_Z = np.array([0.0, 0.0, 1.0])
 
 
+def _skew(w: np.ndarray) -> np.ndarray:
+    """Return the cross-product matrix of a 3-vector, shape ``(3, 3)``: ``_skew(w) @ x = w x x``."""
+    w0, w1, w2 = w.tolist()
+    return np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Return ``a x b`` of two 3-vectors (``np.cross``'s floating-point operations, without its overhead)."""
     a0, a1, a2 = a.tolist()
@@ -84,9 +90,9 @@ class KinematicInertialEstimator:
         *,
         attitude_kp: float = 0.3,
         attitude_ki: float = 0.03,
-        accel_process_std: float = 0.5,
+        accel_process_std: float = 0.05,
         position_std: float = 0.002,
-        velocity_std: float = 0.01,
+        velocity_std: float = 0.03,
         joint_velocity_cutoff_hz: float = 40.0,
         quantised_velocity_std: float = 1.0,
         contact_force_threshold_N: float = 20.0,
@@ -94,6 +100,8 @@ class KinematicInertialEstimator:
         slip_velocity_std: float = 1.0,
         encoder_resolution_rad: float = 0.0,
         joint_accel_std: float = 30.0,
+        contact_point_std: float = 0.02,
+        innovation_gate: float = 22.5,
     ) -> None:
         model = scene.model
         self.model = model
@@ -106,6 +114,9 @@ class KinematicInertialEstimator:
         self.r_vel = float(velocity_std) ** 2
         self.r_vel_quantised = float(quantised_velocity_std) ** 2
         self.r_vel_slip = float(slip_velocity_std) ** 2
+        self.contact_point_var = float(contact_point_std) ** 2
+        self.gate_nis = float(innovation_gate)
+        self._J = np.zeros((6, 3))
         tau = 1.0 / (2.0 * math.pi * float(joint_velocity_cutoff_hz))
         self._alpha = self.dt / (tau + self.dt)
         self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
@@ -177,6 +188,8 @@ class KinematicInertialEstimator:
         self._loaded: dict[str, bool] = {}
         #: per stance side, whether it gave a kinematic measurement at the last update
         self.measured: dict[str, bool] = {s: False for s in self._stance}
+        #: per stance side, whether the innovation gate down-weighted its measurement at the last update
+        self.gated: dict[str, bool] = {s: False for s in self._stance}
 
     # ----------------------------------------------------------------------------------------------
     def reset(
@@ -352,6 +365,7 @@ class KinematicInertialEstimator:
                 self._anchor(s)
             self._loaded[s] = loaded
             self.measured[s] = loaded
+            self.gated[s] = False
             if not loaded:
                 continue
             body = self._foot_body[s]
@@ -388,8 +402,27 @@ class KinematicInertialEstimator:
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
                 R[0:3, 0:3] = self.r_pos * scale * np.eye(3)
                 R[3:6, 3:6] = r_vel * scale * np.eye(3)
+            if not self._rock and self.contact_point_var > 0.0:
+                # the contact point is known to ``contact_point_std`` (the F/T CoP of a foot that rolls or
+                # bounces): a point error d (foot frame) moves the position measurement by (R - R0) d and
+                # the velocity measurement by omega x (R d)
+                R0 = self._anchor_pose[s][0]
+                omega_foot = self._jacr @ d.qvel
+                J = self._J
+                J[0:3] = R_foot - R0
+                J[3:6] = _skew(omega_foot) @ R_foot
+                R += self.contact_point_var * (J @ J.T)
             Y = np.concatenate([target - point, -v_point])
-            K = np.linalg.solve(P + R, P).T  # P (P + R)^-1, both symmetric
+            S = P + R
+            if self.gate_nis > 0.0:
+                # innovation gate: a measurement far outside its covariance (the NIS above the gate, a foot
+                # bouncing or skidding) is down-weighted to sit on the gate instead of being trusted
+                nis = float(Y @ np.linalg.solve(S, Y))
+                if nis > self.gate_nis:
+                    R *= nis / self.gate_nis
+                    S = P + R
+                    self.gated[s] = True
+            K = np.linalg.solve(S, P).T  # P (P + R)^-1, both symmetric
             X = X + K @ Y
             P = P - K @ P
             any_measured = True
