@@ -99,7 +99,8 @@ class KinematicInertialEstimator:
         aiding_time_constant_s: float = 0.02,
         slip_velocity_std: float = 1.0,
         encoder_resolution_rad: float = 0.0,
-        joint_accel_std: float = 30.0,
+        joint_accel_std: float = 3.0,
+        joint_innovation_gate: float = 9.0,
         contact_point_std: float = 0.02,
         innovation_gate: float = 22.5,
     ) -> None:
@@ -176,11 +177,13 @@ class KinematicInertialEstimator:
         self._qd = np.zeros(model.nv - 6)
         self._qj = np.zeros(model.nq - 7)
         self._qdd_input: np.ndarray | None = None
-        self._Fj = np.array([[1.0, self.dt], [0.0, 1.0]])
         bj = np.array([self.dt * self.dt, self.dt])
         self._Qj = float(joint_accel_std) ** 2 * np.outer(bj, bj)
         self._rj = max(float(encoder_resolution_rad), 1e-9) ** 2 / 12.0
-        self._Pj = np.diag([self._rj, 1e-8])
+        self.joint_gate = float(joint_innovation_gate)
+        nj = model.nq - 7
+        # per joint 2x2 covariance [[P00, P01], [P01, P11]] of [q, qd], as three (nj,) arrays
+        self._Pj = (np.full(nj, self._rj), np.zeros(nj), np.full(nj, 1e-8))
         self._point_in_foot: dict[str, np.ndarray] = {}
         self._anchor_in_world: dict[str, np.ndarray] = {}
         self._anchor_pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
@@ -210,7 +213,8 @@ class KinematicInertialEstimator:
         self._q_prev = np.array(qpos0[7:], dtype=float)
         self._qj = np.array(qpos0[7:], dtype=float)
         self._qd = np.array(qvel0[6:], dtype=float)
-        self._Pj = np.diag([self._rj, 1e-8])
+        nj = len(self._qj)
+        self._Pj = (np.full(nj, self._rj), np.zeros(nj), np.full(nj, 1e-8))
         self._qdd_input = None
         d = self.data
         d.qpos[:] = qpos0
@@ -289,20 +293,30 @@ class KinematicInertialEstimator:
         State per joint ``[q, qd]``, predicted with the planned acceleration
         (:meth:`set_joint_acceleration_input`) as MuJoCo integrates (``qd += dt qdd``, ``q += dt qd``),
         process noise ``joint_accel_std`` on the acceleration; measurement: the encoder position,
-        variance ``resolution^2 / 12`` (uniform rounding).
-        All joints share one 2x2 covariance (same model, same sensor).
+        variance ``resolution^2 / 12`` (uniform rounding). Each joint has its own covariance: a joint whose
+        innovation is more than ``sqrt(joint_innovation_gate)`` standard deviations off (its motion is not
+        the planned one: a foot rocking on the beam, an impact) has its predicted covariance scaled up by
+        ``NIS / gate`` (fading memory), so the filter follows it instead of lagging behind it.
         """
         dt = self.dt
         u = self._qdd_input if self._qdd_input is not None else 0.0
         self._qd = self._qd + dt * u
         self._qj = self._qj + dt * self._qd
-        F = self._Fj
-        P = F @ self._Pj @ F.T + self._Qj
-        k = P[:, 0] / (P[0, 0] + self._rj)
+        P00, P01, P11 = self._Pj
+        Q = self._Qj
+        p00 = P00 + 2.0 * dt * P01 + dt * dt * P11 + Q[0, 0]
+        p01 = P01 + dt * P11 + Q[0, 1]
+        p11 = P11 + Q[1, 1]
         innovation = q_counts - self._qj
-        self._qj = self._qj + k[0] * innovation
-        self._qd = self._qd + k[1] * innovation
-        self._Pj = P - np.outer(k, P[0, :])
+        if self.joint_gate > 0.0:
+            nis = innovation * innovation / (p00 + self._rj)
+            fade = np.maximum(1.0, nis / self.joint_gate)
+            p00, p01, p11 = p00 * fade, p01 * fade, p11 * fade
+        s = p00 + self._rj
+        k0, k1 = p00 / s, p01 / s
+        self._qj = self._qj + k0 * innovation
+        self._qd = self._qd + k1 * innovation
+        self._Pj = ((1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01)
         return self._qj
 
     # ----------------------------------------------------------------------------------------------
