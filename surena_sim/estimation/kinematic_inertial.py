@@ -90,9 +90,10 @@ class KinematicInertialEstimator:
         *,
         attitude_kp: float = 0.3,
         attitude_ki: float = 0.03,
-        accel_process_std: float = 0.05,
+        accel_process_std: float = 0.01,
+        accel_noise_std: float = 0.0,
         position_std: float = 0.002,
-        velocity_std: float = 0.03,
+        velocity_std: float = 0.05,
         joint_velocity_cutoff_hz: float = 40.0,
         quantised_velocity_std: float = 1.0,
         contact_force_threshold_N: float = 20.0,
@@ -110,7 +111,7 @@ class KinematicInertialEstimator:
         self.dt = float(period_s)
         self.kp = float(attitude_kp)
         self.ki = float(attitude_ki)
-        self.q_accel = float(accel_process_std) ** 2
+        self.q_accel = float(accel_process_std) ** 2 + float(accel_noise_std) ** 2
         self.r_pos = float(position_std) ** 2
         self.r_vel = float(velocity_std) ** 2
         self.r_vel_quantised = float(quantised_velocity_std) ** 2

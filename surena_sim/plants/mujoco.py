@@ -201,6 +201,7 @@ class MujocoPlant:
                 self.scene,
                 self.control_period_s,
                 encoder_resolution_rad=scenario.sensors.encoder_resolution,
+                accel_noise_std=scenario.sensors.accel_noise,
             )
         self._force_idx = np.array(
             [self.scene.ankle_force_adr[s] + i for s in SIDES for i in range(3)], dtype=int
