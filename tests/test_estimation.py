@@ -286,8 +286,8 @@ def test_a_slipping_foot_is_followed_by_the_imu_and_a_fixed_contact_would_not() 
     """A push on the right foot slides it over a low-friction floor (> 2 cm). The filter trusts the IMU's
     acceleration over the "contact point fixed" measurement where the two disagree, so the CoM estimate
     error stays below a quarter of the slip; the same filter tuned to trust the fixed contact (the former
-    0.5 m/s^2 process noise, 10 mm/s contact velocity, no innovation gate) carries the slip into the estimate (error above a
-    third of it, 0.47 measured), and the error is reported either way."""
+    0.5 m/s^2 process noise, 10 mm/s contact velocity, no innovation gate) carries the slip into the
+    estimate (error above a third of it, 0.47 measured), and the error is reported either way."""
     slip, worst = _slip_run()
     assert slip > 0.02
     assert 0.0 < worst[0] < 0.25 * slip, (slip, worst)

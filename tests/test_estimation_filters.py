@@ -17,6 +17,7 @@ from surena_sim.scene import build_scene
 
 RESOLUTION = 2 * math.pi / 2**14  # a 14-bit encoder, [rad per count]
 
+
 def _joint_run(qdd_of_t, planned_of_t, seconds: float, **kw) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integrate every joint with ``qdd_of_t`` (semi-implicit, 1 kHz), quantise, filter with the planned
     accelerations ``planned_of_t``; return the times, the true and the filtered velocities, ``(n, nj)``."""
