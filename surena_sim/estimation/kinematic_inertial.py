@@ -3,8 +3,11 @@
 It reads only :class:`~surena_sim.estimation.sensors.SensorReadings` (pelvis gyro and accelerometer, joint
 encoders, ankle force/torque), never the free joint's ``qpos`` / ``qvel``. Per control tick:
 
-1. **Joints**: encoder positions as read; velocities from the encoders, or, when they are quantised, by
-   differentiating the positions through a first-order low-pass (``joint_velocity_cutoff_hz``).
+1. **Joints**: encoder positions and velocities as read; when the encoders are quantised, a Kalman filter per
+   joint on ``[q, qd]`` predicted with the accelerations the whole-body layer planned (process noise
+   ``joint_accel_std``), with a fading-memory gate: a joint whose innovation exceeds
+   ``joint_innovation_gate`` (its NIS) moves unplanned (an impact, a foot rocking) and has its covariance
+   scaled up so the filter follows it.
 2. **Translation prediction**: the base (pelvis) acceleration in the world is ``R_imu a_imu + g`` (the
    accelerometer reads the specific force); position and velocity are integrated as MuJoCo's
    semi-implicit integrator does (``v += a dt``, ``p += v dt``).
@@ -23,13 +26,22 @@ encoders, ankle force/torque), never the free joint's ``qpos`` / ``qvel``. Per c
    ``c + r z_sole``, and the material point of the sole touching it moves over the sole by
    ``r (omega_foot x z_sole) dt`` per tick (rolling without slipping), while that material point's velocity
    is zero.
+   The filter trusts the IMU's acceleration (process noise ``accel_process_std`` = 0.01 m/s^2 plus the
+   accelerometer's own ``accel_noise_std``) over the fixed-contact velocity (``velocity_std`` = 0.05 m/s):
+   where they disagree, a sole sliding across the beam or over the floor, the estimate follows the IMU
+   (with a fixed-contact tuning, 0.5 m/s^2 and 0.01 m/s, a sole sliding 4 mm back and forth across the
+   beam went into the CoM estimate and cost the lumber's diagonals). On floor and beam the contact point
+   (the F/T CoP) is uncertain by ``contact_point_std``, propagated through the foot's rotation since
+   loading (position) and its angular velocity (velocity); and a measurement whose normalised innovation
+   exceeds ``innovation_gate`` (chi-square, 6 dof) is down-weighted onto the gate.
 5. The estimated ``qpos`` / ``qvel`` (MuJoCo convention) go into :attr:`data` (kinematics computed), whose
    ``sensordata`` is the tick's readings: :class:`surena_sim.estimate.StateEstimator` turns it into the
    controller's :class:`~surena_sim.state.StateEstimate` as it does the simulator's data in the
    ``ground_truth`` oracle.
 
-A slipping stance foot breaks the "contact point fixed" assumption: the base estimate drifts by the
-slip (the summary's ``max_state_estimate_error`` shows it). The initial pose and velocity are the
+A slipping stance foot breaks the "contact point fixed" assumption: the IMU follows most of the slip
+(a 4 cm slip on a low-friction floor leaves about 4 mm of CoM error), the rest stays in the estimate (the
+summary's ``max_state_estimate_error`` shows it). The initial pose and velocity are the
 simulator's at reset (the robot starts calibrated, as a real one after an initialisation routine); the
 initial gyro bias estimate is the plant's standstill calibration (the mean of 0.2 s of gyro readings at
 the initial pose, :meth:`SensorModel.standstill_gyro_mean`).
@@ -80,6 +92,12 @@ class KinematicInertialEstimator:
             noisy, in [m/s]: the default makes the filter lean on the position measurement and the IMU.
         joint_velocity_cutoff_hz: low-pass cutoff of the differentiated quantised encoders, in [Hz].
         contact_force_threshold_N: ground normal force above which a foot counts as loaded, in [N].
+        accel_noise_std: the accelerometer's noise std per sample (the sensor's datasheet figure), added
+            to ``accel_process_std`` in quadrature, in [m/s^2].
+        joint_accel_std: process noise of the quantised-encoder joint filter, in [rad/s^2].
+        joint_innovation_gate: NIS above which a joint's covariance fades (0: off), dimensionless.
+        contact_point_std: uncertainty of the floor / beam contact point (the F/T CoP), in [m].
+        innovation_gate: NIS (6 dof) above which a leg-kinematics measurement is down-weighted (0: off).
 
     """
 
