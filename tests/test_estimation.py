@@ -259,7 +259,9 @@ def test_parse_vary_and_robustness_rows(tmp_path) -> None:
     assert robustness.read_csv(paths["csv"])[1]["min_ratio"] == "0.5000"
 
 
-def _slip_run(**estimator_kw):
+def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
+    """A push on the right foot slides it over a low-friction floor: the "contact point fixed" assumption
+    breaks, and the CoM estimate error (against the truth) is of the order of the slip, not hidden."""
     push = Push(start=0.05, duration=0.1, force=(0.0, -250.0, 0.0), body="right_foot")
     sc = Scenario(
         name="t",
@@ -269,33 +271,15 @@ def _slip_run(**estimator_kw):
         pushes=(push,),
     )
     plant = MujocoPlant(sc)
-    if estimator_kw:
-        from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
-
-        plant.base_estimator = KinematicInertialEstimator(plant.scene, plant.control_period_s, **estimator_kw)
     est = plant.reset()
     worst = np.zeros(3)
     for _ in range(300):
         sample = plant.step(_hold(est), (push,))
         est = sample.estimate
         worst = np.maximum(worst, sample.estimate_error)
-    return sample.stance_foot_slip_m, worst
-
-
-def test_a_slipping_foot_is_followed_by_the_imu_and_a_fixed_contact_would_not() -> None:
-    """A push on the right foot slides it over a low-friction floor (> 2 cm). The filter trusts the IMU's
-    acceleration over the "contact point fixed" measurement where the two disagree, so the CoM estimate
-    error stays below a quarter of the slip; the same filter tuned to trust the fixed contact (the former
-    0.5 m/s^2 process noise, 10 mm/s contact velocity, no innovation gate) carries the slip into the
-    estimate (error above a third of it, 0.47 measured), and the error is reported either way."""
-    slip, worst = _slip_run()
+    slip = sample.stance_foot_slip_m
     assert slip > 0.02
-    assert 0.0 < worst[0] < 0.25 * slip, (slip, worst)
-    slip_fixed, worst_fixed = _slip_run(
-        accel_process_std=0.5, velocity_std=0.01, innovation_gate=0.0, contact_point_std=0.0
-    )
-    assert slip_fixed > 0.02
-    assert 0.35 * slip_fixed < worst_fixed[0] < slip_fixed + 0.005, (slip_fixed, worst_fixed)
+    assert 0.2 * slip < worst[0] < slip + 0.005, (slip, worst)
 
 
 def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips() -> None:

@@ -1,8 +1,7 @@
-"""The kinematic-inertial estimator's filters (issue 10): the quantised-encoder joint filter against an exact
-trajectory, and the base filter following a sole sliding across the beam.
+"""The kinematic-inertial estimator's quantised-encoder joint filter (issue 10) against an exact trajectory.
 
-The references are independent of the filters: a joint trajectory integrated here in closed form, the
-simulator's own free joint and Pinocchio on the true state (``max_state_estimate_error``).
+The reference is independent of the filter: a joint trajectory integrated here (MuJoCo's semi-implicit
+rule), its positions rounded to 14-bit counts, and the naive finite difference of the same counts.
 """
 
 from __future__ import annotations
@@ -12,7 +11,6 @@ import math
 import numpy as np
 
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
-from surena_sim.runner import run
 from surena_sim.scene import build_scene
 
 RESOLUTION = 2 * math.pi / 2**14  # a 14-bit encoder, [rad per count]
@@ -84,19 +82,3 @@ def test_joint_filter_fades_onto_a_motion_that_was_not_planned() -> None:
     assert v_true[-1, 0] > 1.9  # the burst gave the joint 2 rad/s
     assert err_fade.max() < 0.6 * err_plain.max(), (err_fade.max(), err_plain.max())
     assert err_fade.mean() < 0.5 * err_plain.mean(), (err_fade.mean(), err_plain.mean())
-
-
-def test_a_sole_sliding_across_the_beam_stays_in_the_estimate() -> None:
-    """paper-lumber pushed at 135 deg with 509.5 N (the sole slides some 4 mm back and forth across the
-    2 cm beam): the estimate stays within 4 mm (CoM) and 10 mm/s (CoM velocity) of the simulator's truth
-    over the push and 1.5 s after it. (The former tuning, which trusted the fixed contact over the IMU,
-    was 6.4 mm / 14 mm/s off here and lost the push; measured 2.3 mm / 2.5 mm/s.)"""
-    a = math.radians(135.0)
-    force = f"push.0.force=[{509.5 * math.cos(a)!r}, {509.5 * math.sin(a)!r}, 0.0]"
-    result = run(
-        "paper-lumber", overrides=[force, "duration=2.5", "sim.allow_short=true"], write_outputs=False
-    )
-    s = result.summary
-    err = s["max_state_estimate_error"]
-    assert s["foot_slip_m"] > 0.002  # the sole did move on the beam
-    assert err["com_m"] < 0.004 and err["com_velocity_mps"] < 0.01, err

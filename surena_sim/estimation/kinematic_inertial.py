@@ -26,22 +26,17 @@ encoders, ankle force/torque), never the free joint's ``qpos`` / ``qvel``. Per c
    ``c + r z_sole``, and the material point of the sole touching it moves over the sole by
    ``r (omega_foot x z_sole) dt`` per tick (rolling without slipping), while that material point's velocity
    is zero.
-   The filter trusts the IMU's acceleration (process noise ``accel_process_std`` = 0.01 m/s^2 plus the
-   accelerometer's own ``accel_noise_std``) over the fixed-contact velocity (``velocity_std`` = 0.05 m/s):
-   where they disagree, a sole sliding across the beam or over the floor, the estimate follows the IMU
-   (with a fixed-contact tuning, 0.5 m/s^2 and 0.01 m/s, a sole sliding 4 mm back and forth across the
-   beam went into the CoM estimate and cost the lumber's diagonals). On floor and beam the contact point
-   (the F/T CoP) is uncertain by ``contact_point_std``, propagated through the foot's rotation since
-   loading (position) and its angular velocity (velocity); and a measurement whose normalised innovation
-   exceeds ``innovation_gate`` (chi-square, 6 dof) is down-weighted onto the gate.
+   The default tuning (0.5 m/s^2 of acceleration process noise, 0.01 m/s of contact velocity) trusts the
+   fixed contact; trusting the IMU more (``accel_process_std`` 0.01-0.05, ``velocity_std`` 0.03-0.05)
+   follows a sole sliding across the beam but lets the position drift (12 mm over 5 s on a backward
+   lumber push, which it lost): see the README.
 5. The estimated ``qpos`` / ``qvel`` (MuJoCo convention) go into :attr:`data` (kinematics computed), whose
    ``sensordata`` is the tick's readings: :class:`surena_sim.estimate.StateEstimator` turns it into the
    controller's :class:`~surena_sim.state.StateEstimate` as it does the simulator's data in the
    ``ground_truth`` oracle.
 
-A slipping stance foot breaks the "contact point fixed" assumption: the IMU follows most of the slip
-(a 4 cm slip on a low-friction floor leaves about 4 mm of CoM error), the rest stays in the estimate (the
-summary's ``max_state_estimate_error`` shows it). The initial pose and velocity are the
+A slipping stance foot breaks the "contact point fixed" assumption: the base estimate drifts by the
+slip (the summary's ``max_state_estimate_error`` shows it). The initial pose and velocity are the
 simulator's at reset (the robot starts calibrated, as a real one after an initialisation routine); the
 initial gyro bias estimate is the plant's standstill calibration (the mean of 0.2 s of gyro readings at
 the initial pose, :meth:`SensorModel.standstill_gyro_mean`).
@@ -62,12 +57,6 @@ from surena_sim.terrains import get_terrain
 TILT_TRUST_RAD = 0.05  # a sole tilted this far from level has its kinematic measurement variance doubled
 
 _E_Z = np.array([0.0, 0.0, 1.0])
-
-
-def _skew(w: np.ndarray) -> np.ndarray:
-    """Return the cross-product matrix of a 3-vector, shape ``(3, 3)``: ``_skew(w) @ x = w x x``."""
-    w0, w1, w2 = w.tolist()
-    return np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -93,11 +82,9 @@ class KinematicInertialEstimator:
         joint_velocity_cutoff_hz: low-pass cutoff of the differentiated quantised encoders, in [Hz].
         contact_force_threshold_N: ground normal force above which a foot counts as loaded, in [N].
         accel_noise_std: the accelerometer's noise std per sample (the sensor's datasheet figure), added
-            to ``accel_process_std`` in quadrature, in [m/s^2].
+            to ``accel_process_std`` in quadrature, in [m/s^2] (the plant passes ``sensors.accel_noise``).
         joint_accel_std: process noise of the quantised-encoder joint filter, in [rad/s^2].
         joint_innovation_gate: NIS above which a joint's covariance fades (0: off), dimensionless.
-        contact_point_std: uncertainty of the floor / beam contact point (the F/T CoP), in [m].
-        innovation_gate: NIS (6 dof) above which a leg-kinematics measurement is down-weighted (0: off).
 
     """
 
@@ -108,10 +95,10 @@ class KinematicInertialEstimator:
         *,
         attitude_kp: float = 0.3,
         attitude_ki: float = 0.03,
-        accel_process_std: float = 0.01,
+        accel_process_std: float = 0.5,
         accel_noise_std: float = 0.0,
         position_std: float = 0.002,
-        velocity_std: float = 0.05,
+        velocity_std: float = 0.01,
         joint_velocity_cutoff_hz: float = 40.0,
         quantised_velocity_std: float = 1.0,
         contact_force_threshold_N: float = 20.0,
@@ -120,8 +107,6 @@ class KinematicInertialEstimator:
         encoder_resolution_rad: float = 0.0,
         joint_accel_std: float = 3.0,
         joint_innovation_gate: float = 9.0,
-        contact_point_std: float = 0.02,
-        innovation_gate: float = 22.5,
     ) -> None:
         model = scene.model
         self.model = model
@@ -134,9 +119,6 @@ class KinematicInertialEstimator:
         self.r_vel = float(velocity_std) ** 2
         self.r_vel_quantised = float(quantised_velocity_std) ** 2
         self.r_vel_slip = float(slip_velocity_std) ** 2
-        self.contact_point_var = float(contact_point_std) ** 2
-        self.gate_nis = float(innovation_gate)
-        self._J = np.zeros((6, 3))
         tau = 1.0 / (2.0 * math.pi * float(joint_velocity_cutoff_hz))
         self._alpha = self.dt / (tau + self.dt)
         self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
@@ -210,8 +192,6 @@ class KinematicInertialEstimator:
         self._loaded: dict[str, bool] = {}
         #: per stance side, whether it gave a kinematic measurement at the last update
         self.measured: dict[str, bool] = {s: False for s in self._stance}
-        #: per stance side, whether the innovation gate down-weighted its measurement at the last update
-        self.gated: dict[str, bool] = {s: False for s in self._stance}
 
     # ----------------------------------------------------------------------------------------------
     def reset(
@@ -398,7 +378,6 @@ class KinematicInertialEstimator:
                 self._anchor(s)
             self._loaded[s] = loaded
             self.measured[s] = loaded
-            self.gated[s] = False
             if not loaded:
                 continue
             body = self._foot_body[s]
@@ -435,27 +414,8 @@ class KinematicInertialEstimator:
                 scale = 1.0 + (tilt / TILT_TRUST_RAD) ** 2
                 R[0:3, 0:3] = self.r_pos * scale * np.eye(3)
                 R[3:6, 3:6] = r_vel * scale * np.eye(3)
-            if not self._rock and self.contact_point_var > 0.0:
-                # the contact point is known to ``contact_point_std`` (the F/T CoP of a foot that rolls or
-                # bounces): a point error d (foot frame) moves the position measurement by (R - R0) d and
-                # the velocity measurement by omega x (R d)
-                R0 = self._anchor_pose[s][0]
-                omega_foot = self._jacr @ d.qvel
-                J = self._J
-                J[0:3] = R_foot - R0
-                J[3:6] = _skew(omega_foot) @ R_foot
-                R += self.contact_point_var * (J @ J.T)
             Y = np.concatenate([target - point, -v_point])
-            S = P + R
-            if self.gate_nis > 0.0:
-                # innovation gate: a measurement far outside its covariance (the NIS above the gate, a foot
-                # bouncing or skidding) is down-weighted to sit on the gate instead of being trusted
-                nis = float(Y @ np.linalg.solve(S, Y))
-                if nis > self.gate_nis:
-                    R *= nis / self.gate_nis
-                    S = P + R
-                    self.gated[s] = True
-            K = np.linalg.solve(S, P).T  # P (P + R)^-1, both symmetric
+            K = np.linalg.solve(P + R, P).T  # P (P + R)^-1, both symmetric
             X = X + K @ Y
             P = P - K @ P
             any_measured = True
