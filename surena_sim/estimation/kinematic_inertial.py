@@ -3,8 +3,11 @@
 It reads only :class:`~surena_sim.estimation.sensors.SensorReadings` (pelvis gyro and accelerometer, joint
 encoders, ankle force/torque), never the free joint's ``qpos`` / ``qvel``. Per control tick:
 
-1. **Joints**: encoder positions as read; velocities from the encoders, or, when they are quantised, by
-   differentiating the positions through a first-order low-pass (``joint_velocity_cutoff_hz``).
+1. **Joints**: encoder positions and velocities as read; when the encoders are quantised, a Kalman filter per
+   joint on ``[q, qd]`` predicted with the accelerations the whole-body layer planned (process noise
+   ``joint_accel_std``), with a fading-memory gate: a joint whose innovation exceeds
+   ``joint_innovation_gate`` (its NIS) moves unplanned (an impact, a foot rocking) and has its covariance
+   scaled up so the filter follows it.
 2. **Translation prediction**: the base (pelvis) acceleration in the world is ``R_imu a_imu + g`` (the
    accelerometer reads the specific force); position and velocity are integrated as MuJoCo's
    semi-implicit integrator does (``v += a dt``, ``p += v dt``).
@@ -23,6 +26,10 @@ encoders, ankle force/torque), never the free joint's ``qpos`` / ``qvel``. Per c
    ``c + r z_sole``, and the material point of the sole touching it moves over the sole by
    ``r (omega_foot x z_sole) dt`` per tick (rolling without slipping), while that material point's velocity
    is zero.
+   The default tuning (0.5 m/s^2 of acceleration process noise, 0.01 m/s of contact velocity) trusts the
+   fixed contact; trusting the IMU more (``accel_process_std`` 0.01-0.05, ``velocity_std`` 0.03-0.05)
+   follows a sole sliding across the beam but lets the position drift (12 mm over 5 s on a backward
+   lumber push, which it lost): see the README.
 5. The estimated ``qpos`` / ``qvel`` (MuJoCo convention) go into :attr:`data` (kinematics computed), whose
    ``sensordata`` is the tick's readings: :class:`surena_sim.estimate.StateEstimator` turns it into the
    controller's :class:`~surena_sim.state.StateEstimate` as it does the simulator's data in the
@@ -90,6 +97,10 @@ class KinematicInertialEstimator:
             noisy, in [m/s]: the default makes the filter lean on the position measurement and the IMU.
         joint_velocity_cutoff_hz: low-pass cutoff of the differentiated quantised encoders, in [Hz].
         contact_force_threshold_N: ground normal force above which a foot counts as loaded, in [N].
+        accel_noise_std: the accelerometer's noise std per sample (the sensor's datasheet figure), added
+            to ``accel_process_std`` in quadrature, in [m/s^2] (the plant passes ``sensors.accel_noise``).
+        joint_accel_std: process noise of the quantised-encoder joint filter, in [rad/s^2].
+        joint_innovation_gate: NIS above which a joint's covariance fades (0: off), dimensionless.
 
     """
 
@@ -101,6 +112,7 @@ class KinematicInertialEstimator:
         attitude_kp: float = 0.3,
         attitude_ki: float = 0.03,
         accel_process_std: float = 0.5,
+        accel_noise_std: float = 0.0,
         position_std: float = 0.002,
         velocity_std: float = 0.01,
         joint_velocity_cutoff_hz: float = 40.0,
@@ -109,7 +121,8 @@ class KinematicInertialEstimator:
         aiding_time_constant_s: float = 0.02,
         slip_velocity_std: float = 1.0,
         encoder_resolution_rad: float = 0.0,
-        joint_accel_std: float = 30.0,
+        joint_accel_std: float = 3.0,
+        joint_innovation_gate: float = 9.0,
     ) -> None:
         model = scene.model
         self.model = model
@@ -117,7 +130,7 @@ class KinematicInertialEstimator:
         self.dt = float(period_s)
         self.kp = float(attitude_kp)
         self.ki = float(attitude_ki)
-        self.q_accel = float(accel_process_std) ** 2
+        self.q_accel = float(accel_process_std) ** 2 + float(accel_noise_std) ** 2
         self.r_pos = float(position_std) ** 2
         self.r_vel = float(velocity_std) ** 2
         self.r_vel_quantised = float(quantised_velocity_std) ** 2
@@ -182,11 +195,13 @@ class KinematicInertialEstimator:
         self._qd = np.zeros(model.nv - 6)
         self._qj = np.zeros(model.nq - 7)
         self._qdd_input: np.ndarray | None = None
-        self._Fj = np.array([[1.0, self.dt], [0.0, 1.0]])
         bj = np.array([self.dt * self.dt, self.dt])
         self._Qj = float(joint_accel_std) ** 2 * np.outer(bj, bj)
         self._rj = max(float(encoder_resolution_rad), 1e-9) ** 2 / 12.0
-        self._Pj = np.diag([self._rj, 1e-8])
+        self.joint_gate = float(joint_innovation_gate)
+        nj = model.nq - 7
+        # per joint 2x2 covariance [[P00, P01], [P01, P11]] of [q, qd], as three (nj,) arrays
+        self._Pj = (np.full(nj, self._rj), np.zeros(nj), np.full(nj, 1e-8))
         self._point_in_foot: dict[str, np.ndarray] = {}
         self._anchor_in_world: dict[str, np.ndarray] = {}
         self._anchor_pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
@@ -214,7 +229,8 @@ class KinematicInertialEstimator:
         self._q_prev = np.array(qpos0[7:], dtype=float)
         self._qj = np.array(qpos0[7:], dtype=float)
         self._qd = np.array(qvel0[6:], dtype=float)
-        self._Pj = np.diag([self._rj, 1e-8])
+        nj = len(self._qj)
+        self._Pj = (np.full(nj, self._rj), np.zeros(nj), np.full(nj, 1e-8))
         self._qdd_input = None
         d = self.data
         d.qpos[:] = qpos0
@@ -293,20 +309,30 @@ class KinematicInertialEstimator:
         State per joint ``[q, qd]``, predicted with the planned acceleration
         (:meth:`set_joint_acceleration_input`) as MuJoCo integrates (``qd += dt qdd``, ``q += dt qd``),
         process noise ``joint_accel_std`` on the acceleration; measurement: the encoder position,
-        variance ``resolution^2 / 12`` (uniform rounding).
-        All joints share one 2x2 covariance (same model, same sensor).
+        variance ``resolution^2 / 12`` (uniform rounding). Each joint has its own covariance: a joint whose
+        innovation is more than ``sqrt(joint_innovation_gate)`` standard deviations off (its motion is not
+        the planned one: a foot rocking on the beam, an impact) has its predicted covariance scaled up by
+        ``NIS / gate`` (fading memory), so the filter follows it instead of lagging behind it.
         """
         dt = self.dt
         u = self._qdd_input if self._qdd_input is not None else 0.0
         self._qd = self._qd + dt * u
         self._qj = self._qj + dt * self._qd
-        F = self._Fj
-        P = F @ self._Pj @ F.T + self._Qj
-        k = P[:, 0] / (P[0, 0] + self._rj)
+        P00, P01, P11 = self._Pj
+        Q = self._Qj
+        p00 = P00 + 2.0 * dt * P01 + dt * dt * P11 + Q[0, 0]
+        p01 = P01 + dt * P11 + Q[0, 1]
+        p11 = P11 + Q[1, 1]
         innovation = q_counts - self._qj
-        self._qj = self._qj + k[0] * innovation
-        self._qd = self._qd + k[1] * innovation
-        self._Pj = P - np.outer(k, P[0, :])
+        if self.joint_gate > 0.0:
+            nis = innovation * innovation / (p00 + self._rj)
+            fade = np.maximum(1.0, nis / self.joint_gate)
+            p00, p01, p11 = p00 * fade, p01 * fade, p11 * fade
+        s = p00 + self._rj
+        k0, k1 = p00 / s, p01 / s
+        self._qj = self._qj + k0 * innovation
+        self._qd = self._qd + k1 * innovation
+        self._Pj = ((1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01)
         return self._qj
 
     # ----------------------------------------------------------------------------------------------
