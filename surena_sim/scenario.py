@@ -318,6 +318,16 @@ _BARE_WORD = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 _REPR_MAX = 60
 
 
+def push_body_problem(body: str, robot_bodies: Sequence[str]) -> str | None:
+    """Return why ``body`` cannot carry a push, ``None`` if it can (a role or a body of the robot model)."""
+    if body in PUSH_ROLES or body in robot_bodies:
+        return None
+    return (
+        f"unknown body {_short_repr(body)} (valid: {', '.join(PUSH_ROLES)} or a body of the robot"
+        f" model: {_brief(', '.join(robot_bodies), 60)})"
+    )
+
+
 def _short_repr(value: Any) -> str:
     text = repr(value)
     if len(text) > _REPR_MAX:
@@ -505,12 +515,9 @@ def scenario_from_dict(
         key = f"push[{i}]"
         p = chk.table(rp, key, _PUSH_KEYS, required=_PUSH_REQUIRED)
         body = chk.string(p.get("body", "com"), f"{key}.body")
-        if body not in PUSH_ROLES and body not in robot_bodies:
-            raise chk.fail(
-                f"{key}.body",
-                f"unknown body {_short_repr(body)} (valid: {', '.join(PUSH_ROLES)} or a body of the robot"
-                f" model: {_brief(', '.join(robot_bodies), 60)})",
-            )
+        problem = push_body_problem(body, robot_bodies)
+        if problem:
+            raise chk.fail(f"{key}.body", problem)
         force = chk.vector(p["force"], f"{key}.force", 3)
         if push_scale != 1.0:
             force = tuple(push_scale * f for f in force)

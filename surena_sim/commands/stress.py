@@ -220,22 +220,18 @@ def _main(args: argparse.Namespace) -> int:
     return 0
 
 
-def _push_site(args: argparse.Namespace, scenario) -> tuple[str, tuple[float, float, float]]:
+def _push_site(args: argparse.Namespace, scenario) -> tuple[str, tuple[float, ...]]:
     """Validate ``--push-body`` / ``--push-point`` against the scenario's robot."""
-    from surena_sim.scenario import PUSH_ROLES, robot_body_names
+    from surena_sim.scenario import push_body_problem, robot_body_names
     from surena_sim.stress import sweep
 
     body = args.push_body
-    if body not in PUSH_ROLES and body not in robot_body_names(scenario.robot.ref, scenario.robot.overrides):
-        raise SurenaError(
-            f"--push-body: unknown body {body!r} (valid: {', '.join(PUSH_ROLES)} or a robot body)"
-        )
+    problem = push_body_problem(body, robot_body_names(scenario.robot.ref, scenario.robot.overrides))
+    if problem:
+        raise SurenaError(f"--push-body: {problem}")
     if args.push_point is None:
         return body, (0.0, 0.0, 0.0)
-    point = sweep.parse_floats(args.push_point, "--push-point")
-    if len(point) != 3:
-        raise SurenaError(f"--push-point: give X,Y,Z in m, got {args.push_point!r}")
-    return body, (float(point[0]), float(point[1]), float(point[2]))
+    return body, sweep.parse_floats(args.push_point, "--push-point")  # its length: StressSettings checks
 
 
 def _vary(args: argparse.Namespace, key: str, vary: list, settings, out_dir: Path, backend) -> int:

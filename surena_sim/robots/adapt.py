@@ -326,20 +326,22 @@ def describe_mjcf(path: Path, overrides: dict[str, str] | None = None) -> RobotD
     if kinds.get("motor"):
         notes.append(f"{kinds['motor']} torque motors kept (gear 1, the same force ranges)")
 
-    robot_geoms = 0
+    robot_geoms = leg_geoms = 0
+    # the legs below their hip links also collide with the other leg
+    leg_bits = {
+        b: LEG_COLLISION_BITS[side]
+        for side, leg in zip(SIDES, legs, strict=True)
+        for b in leg["chain"][LEG_SKIPPED_BODIES:]
+    }
     geom_specs = list(spec.geoms)  # compiled geom i is geom_specs[i] (before geoms are added)
     for g, gs in enumerate(geom_specs):
-        if int(model.geom_bodyid[g]) != 0 and _colliding(model, g):
-            gs.contype, gs.conaffinity, gs.margin = ROBOT_CONTYPE, ROBOT_CONAFFINITY, 0.0
+        body = int(model.geom_bodyid[g])
+        if body != 0 and _colliding(model, g):
+            gs.contype, gs.conaffinity = leg_bits.get(body, (ROBOT_CONTYPE, ROBOT_CONAFFINITY))
+            gs.margin = 0.0
             robot_geoms += 1
+            leg_geoms += body in leg_bits
     notes.append(f"{robot_geoms} robot collision geoms: contype 2 / conaffinity 1 (the terrain), margin 0")
-    leg_geoms = 0
-    for side, leg in zip(SIDES, legs, strict=True):
-        bodies = set(leg["chain"][LEG_SKIPPED_BODIES:])
-        for g, gs in enumerate(geom_specs):
-            if int(model.geom_bodyid[g]) in bodies and _colliding(model, g):
-                gs.contype, gs.conaffinity = LEG_COLLISION_BITS[side]
-                leg_geoms += 1
     notes.append(f"{leg_geoms} leg collision geoms also collide with the other leg (as surena3's legs)")
 
     leg_roles = []
