@@ -21,8 +21,11 @@ Computed:
   (``z = support height``), the measured flywheel torque = the moment of the ground reaction about the CoM,
   ``Hdot = sum_i (p_i - c) x f_i + tau_i``, the CMP (the line through the CoM parallel to the GRF meets the
   support plane), the capture point with ``omega = sqrt(g / (c_z - support height))``.
-- Torso (the robot's torso body) tilt about world x and y: angles of its z axis, ``roll = atan2(-z_y, z_z)``,
-  ``pitch = atan2(z_x, z_z)``.
+- Torso (the robot's torso body) tilt about world x and y: the horizontal rotation vector that turns
+  world z onto the torso's z axis, ``angle * (-z_y, z_x) / sin(angle)`` with ``angle = acos(z_z)``
+  (:func:`tilt_vector`). Its magnitude is the torso's true tilt (the verdict's, the flywheel's disc
+  limit); the former per-axis angles ``atan2(-z_y, z_z)``, ``atan2(z_x, z_z)`` blow a small pitch up
+  near a 1.3 rad roll (``z_z`` small) into a large one.
 
 Timing: kinematic quantities (CoM, momenta) are those of the current ``qpos`` / ``qvel``; the sensor readings,
 site frames and contacts are those MuJoCo computed in the last ``mj_step`` / ``mj_forward`` (after
@@ -45,6 +48,18 @@ from surena_sim.state import FootWrench, StateEstimate
 from surena_sim.support import SupportPolygon
 
 CONTACT_FORCE_THRESHOLD_N = 20.0  # a foot whose ground normal force exceeds this is "in contact"
+
+
+def tilt_vector(zx: float, zy: float, zz: float) -> np.ndarray:
+    """Rotation vector ``(about x, about y)`` in [rad] turning world z onto a body's z axis ``(zx, zy, zz)``.
+
+    The rotation is the smallest one (about a horizontal axis): ``angle = acos(zz)`` about
+    ``(-zy, zx) / sin(angle)``; shape ``(2,)``. Near upright it equals ``(atan2(-zy, zz), atan2(zx, zz))``.
+    """
+    s = math.hypot(zx, zy)
+    angle = math.atan2(s, zz)
+    scale = angle / s if s > 1e-9 else 1.0
+    return np.array([-zy * scale, zx * scale])
 
 
 class StateEstimator:
@@ -229,7 +244,7 @@ class StateEstimator:
 
         torso_rot = data.xmat[self._torso]
         zx, zy, zz = float(torso_rot[2]), float(torso_rot[5]), float(torso_rot[8])  # the torso's z axis
-        tilt = np.array([math.atan2(-zy, zz), math.atan2(zx, zz)])
+        tilt = tilt_vector(zx, zy, zz)
         return StateEstimate(
             time_s=float(data.time),
             com_in_world=com,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from surena_sim import robot as rb
-from surena_sim.estimate import StateEstimator
+from surena_sim.estimate import StateEstimator, tilt_vector
 from surena_sim.scene import build_scene
 
 
@@ -163,10 +163,13 @@ def test_torso_tilt_and_push_pass_through():
     estimator = StateEstimator(scene)
     e = estimator.estimate(data, push_force_true_in_world=np.array([100.0, 0.0, 0.0]))
     z = data.xmat[scene.torso_body_id].reshape(3, 3)[:, 2]
-    # independent: the tilt angles reproduce the torso axis
-    roll, pitch = e.torso_tilt_in_world
-    assert pitch > 0.25 and abs(roll) > 0.15
-    assert math.tan(pitch) == pytest.approx(z[0] / z[2]) and math.tan(roll) == pytest.approx(-z[1] / z[2])
+    # independent: turning world z about the tilt vector's axis by its length gives the torso axis
+    tilt = np.asarray(e.torso_tilt_in_world)
+    assert tilt[1] > 0.25 and abs(tilt[0]) > 0.15
+    angle = float(np.linalg.norm(tilt))
+    axis = np.array([tilt[0], tilt[1], 0.0]) / angle
+    rotated = np.cos(angle) * np.array([0.0, 0.0, 1.0]) + np.sin(angle) * np.cross(axis, [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(rotated, z, atol=1e-12)
     np.testing.assert_array_equal(e.push_force_true_in_world, [100.0, 0.0, 0.0])
     assert estimator.estimate(data).push_force_true_in_world is None
 
@@ -225,3 +228,25 @@ def test_a_swinging_foot_does_not_enter_the_ground_reaction():
     _hold(scene, data, target, 150, kp=1500.0, kd=60.0, callback=record)
     assert max(raw) > estimator.threshold_N  # the sensor alone would have said "loaded"
     assert not any(in_contact)
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-12, 0.05, 1.3, 2.5])
+@pytest.mark.parametrize("heading", [0.0, 0.7, 2.0, -2.6])
+def test_tilt_vector_is_the_rotation_vector_of_a_horizontal_axis_turn(angle, heading):
+    # closed form: a turn by ``angle`` about the horizontal axis at ``heading`` takes world z to z_body
+    axis = np.array([math.cos(heading), math.sin(heading), 0.0])
+    z_body = math.cos(angle) * np.array([0.0, 0.0, 1.0]) + math.sin(angle) * np.cross(axis, [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(tilt_vector(*z_body), angle * axis[:2], atol=1e-12)
+
+
+def test_tilt_vector_keeps_a_small_pitch_small_at_a_large_roll():
+    # roll 1.3 rad, then pitch 0.1 rad about the rolled body's y: the per-axis atan2 angles read the pitch as
+    # atan2(z_x, z_z) = 0.34 rad; the rotation vector's component stays near the 0.1 rad turned
+    roll, pitch = 1.3, 0.1
+    rx = np.array([[1, 0, 0], [0, math.cos(roll), -math.sin(roll)], [0, math.sin(roll), math.cos(roll)]])
+    ry = np.array([[math.cos(pitch), 0, math.sin(pitch)], [0, 1, 0], [-math.sin(pitch), 0, math.cos(pitch)]])
+    z_body = (rx @ ry)[:, 2]
+    assert math.atan2(z_body[0], z_body[2]) > 0.3
+    tilt = tilt_vector(*z_body)
+    assert abs(tilt[1]) < 0.15
+    assert float(np.linalg.norm(tilt)) == pytest.approx(math.acos(z_body[2]))
