@@ -32,6 +32,7 @@ from surena_sim.terrains.registry import get_terrain, terrain_names
 
 TERRAINS = terrain_names()
 ESTIMATORS = ("kinematic_inertial", "ground_truth")
+CENTROIDAL_MODES = ("ft_fusion", "kinematic")  # [estimator] centroidal
 PUSH_ROLES = ("com", "pelvis", "torso")
 SUPPORTS = ("both", "left", "right")
 PLANTS = ("mujoco", "lipm")
@@ -184,10 +185,14 @@ class EstimatorSpec:
     ankle force/torque sensors only; ``ground_truth`` reads the simulator's free joint (an oracle).
     ``adapt_model`` (default true; ``kinematic_inertial`` only): adapt the controllers' model's total mass
     and CoM to the ankle F/T sensors in quiet stance (:mod:`surena_sim.estimation.adaptation`).
+    ``centroidal`` (``kinematic_inertial`` only): ``"ft_fusion"`` (default) fuses the kinematic CoM,
+    CoM velocity and angular momentum with the ankle F/T sensors' momentum rates
+    (:mod:`surena_sim.estimation.centroidal`); ``"kinematic"`` gives the kinematic ones as they are.
     """
 
     name: str = "kinematic_inertial"
     adapt_model: bool = True
+    centroidal: str = "ft_fusion"
 
 
 @dataclass(frozen=True)
@@ -441,7 +446,7 @@ _TOP_KEYS = (
     "robot",
 )
 _ROBOT_KEYS = ("name", "path", *ROBOT_ROLE_KEYS, "scale_push")
-_ESTIMATOR_KEYS = ("name", "adapt_model")
+_ESTIMATOR_KEYS = ("name", "adapt_model", "centroidal")
 _SENSOR_KEYS = ("gyro_noise", "gyro_bias", "accel_noise", "encoder_resolution", "force_noise", "torque_noise")
 _MISMATCH_KEYS = ("mass_scale", "inertia_scale", "com_offset", "friction")
 _TERRAIN_KEYS = ("kind", "friction")
@@ -589,6 +594,12 @@ def scenario_from_dict(
     estimator = EstimatorSpec(
         name=chk.string(e.get("name", EstimatorSpec.name), "estimator.name", ESTIMATORS, "estimator"),
         adapt_model=chk.boolean(e.get("adapt_model", EstimatorSpec.adapt_model), "estimator.adapt_model"),
+        centroidal=chk.string(
+            e.get("centroidal", EstimatorSpec.centroidal),
+            "estimator.centroidal",
+            CENTROIDAL_MODES,
+            "centroidal estimate",
+        ),
     )
     se = chk.table(top.get("sensors", {}), "sensors", _SENSOR_KEYS)
     sensors = SensorSpec(**{k: chk.number(se.get(k, 0.0), f"sensors.{k}", ge=0.0) for k in _SENSOR_KEYS})
@@ -707,7 +718,11 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "allow_short": scenario.sim.allow_short,
             "control_delay": scenario.sim.control_delay,
         },
-        "estimator": {"name": scenario.estimator.name, "adapt_model": scenario.estimator.adapt_model},
+        "estimator": {
+            "name": scenario.estimator.name,
+            "adapt_model": scenario.estimator.adapt_model,
+            "centroidal": scenario.estimator.centroidal,
+        },
         "sensors": dataclasses.asdict(scenario.sensors),
         "mismatch": _mismatch_to_dict(scenario.mismatch),
         "robot": _robot_to_dict(scenario.robot),

@@ -58,6 +58,7 @@ from surena_sim.controller import BalanceCommand
 from surena_sim.errors import ModelError
 from surena_sim.estimate import StateEstimator
 from surena_sim.estimation.adaptation import ModelAdaptation
+from surena_sim.estimation.centroidal import CentroidalEstimator
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
@@ -232,6 +233,10 @@ class MujocoPlant:
                 encoder_resolution_rad=scenario.sensors.encoder_resolution,
                 accel_noise_std=scenario.sensors.accel_noise,
             )
+        #: the F/T-fused CoM velocity and angular momentum (``[estimator] centroidal``; None: kinematic)
+        self.centroidal: CentroidalEstimator | None = None
+        if self._kinematic and scenario.estimator.centroidal == "ft_fusion":
+            self.centroidal = CentroidalEstimator(self.control_period_s, self.model.opt.gravity)
         self._force_idx = np.array(
             [self.scene.ankle_force_adr[s] + i for s in SIDES for i in range(3)], dtype=int
         )
@@ -374,6 +379,8 @@ class MujocoPlant:
         if self.adaptation is not None:
             self.adaptation.reset()
             self._set_model_mass(self.adaptation.mass_kg)
+        if self.centroidal is not None:
+            self.centroidal.restart()
         if self._wbc is not None:
             rb.mj_to_pin_q(d.qpos, self._q)
             rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
@@ -559,6 +566,8 @@ class MujocoPlant:
             trunk = sense.xmat[self._torso].reshape(3, 3)
             if self.adaptation.update(estimate, rate, trunk):
                 self._set_model_mass(self.adaptation.mass_kg)
+        if self.centroidal is not None:
+            estimate = self.centroidal.fuse(estimate, self.estimator.mass_kg)
         if self.truth_estimator is None:
             self._truth, self._error = None, None
             return estimate
