@@ -58,13 +58,13 @@ class CentroidalNoise:
 
     """
 
-    com_position_std: float = 5e-4
+    com_position_std: float = 0.005
     com_velocity_std: float = 0.03
     accel_input_std: float = 0.05
     force_walk_std: float = 20.0
-    momentum_std: float = 0.5
+    momentum_std: float = 2.0
     rate_input_std: float = 1.0
-    moment_walk_std: float = 200.0
+    moment_walk_std: float = 50.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -98,7 +98,7 @@ class CentroidalEstimator:
 
     Args:
         period_s: nominal time between two updates, in [s] (the filter uses the actual time step).
-        gravity_in_world: gravity, shape ``(3,)`` in [m/s^2].
+        gravity_in_world: gravity, shape ``(3,)`` in [m/s^2] (default ``(0, 0, -9.81)``).
         noise: the noise settings.
 
     """
@@ -106,13 +106,15 @@ class CentroidalEstimator:
     def __init__(
         self,
         period_s: float,
-        gravity_in_world: np.ndarray = np.array([0.0, 0.0, -9.81]),
+        gravity_in_world: np.ndarray | None = None,
         noise: CentroidalNoise | None = None,
     ) -> None:
         if not period_s > 0.0:
             raise ValueError(f"CentroidalEstimator: period_s must be > 0, got {period_s}")
         self.period_s = float(period_s)
-        self.gravity_in_world = np.array(gravity_in_world, dtype=float)
+        self.gravity_in_world = np.array(
+            (0.0, 0.0, -9.81) if gravity_in_world is None else gravity_in_world, dtype=float
+        )
         self.noise = CentroidalNoise() if noise is None else noise
         self._dt = -1.0
         self._time: float | None = None
@@ -153,17 +155,19 @@ class CentroidalEstimator:
         return self._time is not None
 
     def reset(self, time_s: float, com: np.ndarray, com_velocity: np.ndarray, momentum: np.ndarray) -> None:
-        """Start at ``time_s`` [s] from a CoM [m], its velocity [m/s] and angular momentum [N m s], each
-        shape ``(3,)``, with zero external force and moment."""
+        """Start at ``time_s`` [s] with zero external force and moment.
+
+        ``com`` [m], ``com_velocity`` [m/s], ``momentum`` [N m s]: shape ``(3,)`` each.
+        """
         n = self.noise
         self._time = float(time_s)
         self._X[:] = 0.0
         self._X[0] = com
         self._X[1] = com_velocity
-        self._P = np.diag([n.com_position_std**2, min(n.com_velocity_std, 0.1) ** 2, 1e-4])
+        self._P = np.diag([min(n.com_position_std, 0.01) ** 2, min(n.com_velocity_std, 0.1) ** 2, 1e-4])
         self._Y[:] = 0.0
         self._Y[0] = momentum
-        self._Ph = np.diag([n.momentum_std**2, 1.0])
+        self._Ph = np.diag([min(n.momentum_std, 1.0) ** 2, 1.0])
 
     def update(
         self,
@@ -218,7 +222,7 @@ class CentroidalEstimator:
         return self.state(mass_kg)
 
     def state(self, mass_kg: float) -> CentroidalState:
-        """The current fused state (``mass_kg`` [kg] turns ``F_ext / m`` into a force)."""
+        """Return the current fused state (``mass_kg`` [kg] turns ``F_ext / m`` into a force)."""
         return CentroidalState(
             com_in_world=self._X[0].copy(),
             com_velocity_in_world=self._X[1].copy(),
@@ -251,7 +255,5 @@ class CentroidalEstimator:
             com_velocity_in_world=vel,
             linear_momentum_in_world=mass_kg * vel,
             angular_momentum_about_com_in_world=st.angular_momentum_about_com_in_world,
-            capture_point_in_world=np.array(
-                [com[0] + vel[0] / omega, com[1] + vel[1] / omega]
-            ),
+            capture_point_in_world=np.array([com[0] + vel[0] / omega, com[1] + vel[1] / omega]),
         )
