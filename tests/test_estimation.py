@@ -213,6 +213,10 @@ def test_mismatched_model_scales_masses_and_moves_the_trunk_com() -> None:
             r"estimator.name: unknown estimator 'magic' \(valid: kinematic_inertial",
         ),
         (["sensors.bogus=1.0"], r"sensors.bogus: unknown key"),
+        (
+            ['estimator.centroidal="kalman"'],
+            r"estimator.centroidal: unknown centroidal estimate 'kalman' \(valid: ft_fusion, kinematic\)",
+        ),
     ],
 )
 def test_bad_sensing_input_is_one_line_naming_file_and_key(overrides, pattern) -> None:
