@@ -195,6 +195,17 @@ def test_vary_writes_robustness_per_value_and_resumes(tmp_path, capsys) -> None:
     assert capsys.readouterr().out.count("(0 runs simulated") == 2
 
 
+def test_vary_on_the_process_backend_runs_every_value(tmp_path) -> None:
+    """Each value's sweep closes its backend: the next value must get a fresh pool, not a shut one."""
+    out = tmp_path / "rob"
+    args = [*ROCK, "--angles", "0", "--tolerance", "200", "--backend", "process", "--workers", "1"]
+    args += ["--out", str(out), "--vary", "controller.params.torque_limit=0.0,190.0"]
+    assert main(args) == 0
+    rows = read_csv(out / "robustness.csv")
+    assert [r["value"] for r in rows] == ["0.0", "190.0"]
+    assert float(rows[1]["min_ratio"]) > float(rows[0]["min_ratio"])
+
+
 def test_a_sweep_pushes_where_it_is_told():
     from surena_sim.runner import resolve_scenario
     from surena_sim.stress import sweep

@@ -17,7 +17,9 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from surena_sim.commands.robot_arg import add_robot_argument, robot_overrides
 from surena_sim.errors import SurenaError
@@ -183,9 +185,17 @@ def _main(args: argparse.Namespace) -> int:
         raise SurenaError(f"--resume: no journal in {out_dir} (start the sweep without --resume)")
     geometry = sweep.scenario_geometry(scenario)
     build_controller(scenario.controller.name, scenario.controller.params, geometry.robot)  # fail fast
-    backend = make_backend(args.backend, args.workers or os.cpu_count(), args.scheduler)
     if vary is not None:
-        return _vary(args, key, vary, settings, out_dir, backend)
+        # a sweep closes its backend when it ends: each value gets its own
+        return _vary(
+            args,
+            key,
+            vary,
+            settings,
+            out_dir,
+            lambda: make_backend(args.backend, args.workers or os.cpu_count(), args.scheduler),
+        )
+    backend = make_backend(args.backend, args.workers or os.cpu_count(), args.scheduler)
     _LOG.info(
         "stress %s / %s on the %s backend (%d workers)",
         scenario.name,
@@ -234,8 +244,10 @@ def _push_site(args: argparse.Namespace, scenario) -> tuple[str, tuple[float, ..
     return body, sweep.parse_floats(args.push_point, "--push-point")  # its length: StressSettings checks
 
 
-def _vary(args: argparse.Namespace, key: str, vary: list, settings, out_dir: Path, backend) -> int:
-    """Run the map per value of ``key`` and write the robustness curves."""
+def _vary(
+    args: argparse.Namespace, key: str, vary: list, settings, out_dir: Path, new_backend: Callable[[], Any]
+) -> int:
+    """Run the map per value of ``key`` (on a fresh backend from ``new_backend``) and write the curves."""
     from surena_sim.stress import report, robustness, sweep
 
     rows = []
@@ -246,7 +258,7 @@ def _vary(args: argparse.Namespace, key: str, vary: list, settings, out_dir: Pat
             scenario,
             settings,
             out_dir=folder,
-            backend=backend,
+            backend=new_backend(),
             resume=resume,
             progress=not args.no_progress,
             geometry=sweep.scenario_geometry(scenario),
