@@ -122,6 +122,15 @@ class CentroidalEstimator:
         self._P = np.zeros((3, 3))
         self._Y = np.zeros((2, 3))  # rows h, M
         self._Ph = np.zeros((2, 2))
+        n = self.noise
+        # the measurement (kinematic CoM, and its velocity when it is used) does not depend on the step
+        self._use_velocity = math.isfinite(n.com_velocity_std)
+        if self._use_velocity:
+            self._H = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+            self._R = np.diag([n.com_position_std**2, n.com_velocity_std**2])
+        else:
+            self._H = np.array([[1.0, 0.0, 0.0]])
+            self._R = np.array([[n.com_position_std**2]])
         self._matrices(self.period_s)
 
     def _matrices(self, dt: float) -> None:
@@ -137,22 +146,10 @@ class CentroidalEstimator:
         self._Bh = np.array([dt, 0.0])
         self._Qh = n.rate_input_std**2 * np.outer(self._Bh, self._Bh)
         self._Qh[1, 1] += n.moment_walk_std**2 * dt
-        self._use_velocity = math.isfinite(n.com_velocity_std)
-        if self._use_velocity:
-            self._H = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-            self._R = np.diag([n.com_position_std**2, n.com_velocity_std**2])
-        else:
-            self._H = np.array([[1.0, 0.0, 0.0]])
-            self._R = np.array([[n.com_position_std**2]])
 
     def restart(self) -> None:
         """Forget the state: the next :meth:`update` starts the filter from its measurements."""
         self._time = None
-
-    @property
-    def initialised(self) -> bool:
-        """Whether the filter has a state (set by :meth:`reset` or the first :meth:`update`)."""
-        return self._time is not None
 
     def reset(self, time_s: float, com: np.ndarray, com_velocity: np.ndarray, momentum: np.ndarray) -> None:
         """Start at ``time_s`` [s] with zero external force and moment.
