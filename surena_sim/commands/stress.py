@@ -185,17 +185,13 @@ def _main(args: argparse.Namespace) -> int:
         raise SurenaError(f"--resume: no journal in {out_dir} (start the sweep without --resume)")
     geometry = sweep.scenario_geometry(scenario)
     build_controller(scenario.controller.name, scenario.controller.params, geometry.robot)  # fail fast
-    if vary is not None:
-        # a sweep closes its backend when it ends: each value gets its own
-        return _vary(
-            args,
-            key,
-            vary,
-            settings,
-            out_dir,
-            lambda: make_backend(args.backend, args.workers or os.cpu_count(), args.scheduler),
-        )
-    backend = make_backend(args.backend, args.workers or os.cpu_count(), args.scheduler)
+
+    def new_backend():
+        return make_backend(args.backend, args.workers or os.cpu_count(), args.scheduler)
+
+    if vary is not None:  # a sweep closes its backend when it ends: each value gets its own
+        return _vary(args, key, vary, settings, out_dir, new_backend)
+    backend = new_backend()
     _LOG.info(
         "stress %s / %s on the %s backend (%d workers)",
         scenario.name,
