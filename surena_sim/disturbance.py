@@ -1,7 +1,17 @@
 """Estimating the external push from what a robot senses: momentum balance with the ground reaction.
 
 Newton for the whole robot: ``dP/dt = GRF + m g + F_ext`` (``P`` the linear momentum, ``GRF`` the total
-ground reaction measured by the foot sensors, ``g = (0, 0, -9.81)``), so
+ground reaction measured by the foot sensors, ``g = (0, 0, -9.81)``). Two ways to get ``dP/dt``:
+
+- :class:`InertialPushMeter` (the state estimator's, from the robot's sensors): the base acceleration the
+  IMU measures plus the rate of the CoM velocity *relative to the base* from the joint kinematics,
+  ``dP/dt = m (a_base + d/dt (cdot - v_base))``. A stance sole sliding over the terrain moves the
+  leg-kinematics base velocity and the kinematic CoM velocity alike and cancels in the difference: the
+  sliding foot that a "contact point fixed" base estimate misses (a few mm/s to cm/s on the beam, whose
+  rate reads as hundreds of newtons of push) does not enter. It fills
+  :attr:`~surena_sim.state.StateEstimate.external_force_in_world`.
+- :class:`PushEstimator` (a controller's): that measurement when the estimate carries one, otherwise the
+  finite difference of the estimate's linear momentum,
 
     F_ext ~= (P_k - P_{k-1}) / dt - GRF_k - m g
 
@@ -21,6 +31,66 @@ from __future__ import annotations
 import numpy as np
 
 from surena_sim.state import StateEstimate
+
+
+class InertialPushMeter:
+    """One-sample external-force measurement from the IMU, the joint kinematics and the ground reaction.
+
+    ``F_ext = m (a_base + ((cdot - v_base)_k - (cdot - v_base)_{k-1}) / dt) - GRF_k - m g`` (see the module
+    docstring), with ``a_base`` the accelerometer's acceleration of the base over the last physics step
+    (rotated to the world, gravity added back) and ``cdot``, ``v_base`` from one kinematic state (the same
+    base estimate), so that the base estimate's own error cancels. Unfiltered: the consumer low-passes it
+    (:class:`PushEstimator`). A Kalman filter on ``c - p_base`` with the force as a state was tried in its
+    place: its lag and overshoot at a push's edges made the MPC's loop through it unstable in quiet stance.
+
+    Args:
+        gravity_in_world: gravity, shape ``(3,)`` in [m/s^2].
+
+    """
+
+    def __init__(self, gravity_in_world: np.ndarray) -> None:
+        self.gravity_in_world = np.array(gravity_in_world, dtype=float)
+        self._time: float | None = None
+        self._relative = np.zeros(3)
+
+    def reset(self) -> None:
+        """Forget the last sample: the next :meth:`update` only starts the difference (returns ``None``)."""
+        self._time = None
+
+    def update(
+        self,
+        time_s: float,
+        base_acceleration_in_world: np.ndarray,
+        com_velocity_in_world: np.ndarray,
+        base_velocity_in_world: np.ndarray,
+        ground_reaction_force_in_world: np.ndarray,
+        mass_kg: float,
+    ) -> np.ndarray | None:
+        """Return this tick's measurement, shape ``(3,)`` in [N] (``None`` on the first tick after a reset).
+
+        Args:
+            time_s: time of the sample, in [s] (not after the previous one: the difference restarts).
+            base_acceleration_in_world: IMU acceleration of the base over the last physics step (not the
+                specific force), shape ``(3,)`` in [m/s^2].
+            com_velocity_in_world: kinematic CoM velocity, shape ``(3,)`` in [m/s].
+            base_velocity_in_world: the same state's base velocity, shape ``(3,)`` in [m/s].
+            ground_reaction_force_in_world: measured ground reaction over the last step, [N].
+            mass_kg: the model's mass, in [kg].
+
+        """
+        relative = np.asarray(com_velocity_in_world, dtype=float) - np.asarray(
+            base_velocity_in_world, dtype=float
+        )
+        previous, t_prev = self._relative, self._time
+        self._relative, self._time = relative, float(time_s)
+        if t_prev is None or not time_s > t_prev + 1e-12:
+            return None
+        dt = float(time_s) - t_prev
+        accel = np.asarray(base_acceleration_in_world, dtype=float) + (relative - previous) / dt
+        force = mass_kg * (accel - self.gravity_in_world) - np.asarray(
+            ground_reaction_force_in_world, dtype=float
+        )
+        return force if bool(np.all(np.isfinite(force))) else None
 
 
 class PushEstimator:
@@ -64,11 +134,15 @@ class PushEstimator:
         dt = estimate.time_s - prev.time_s
         if dt <= 1e-9:
             return self.force_in_world
-        dpdt = (
-            np.asarray(estimate.linear_momentum_in_world) - np.asarray(prev.linear_momentum_in_world)
-        ) / dt
-        grf = np.asarray(estimate.ground_reaction_force_in_world, dtype=float)
-        raw = dpdt - grf - self.weight_in_world
+        measured = estimate.external_force_in_world
+        if measured is not None:
+            raw = np.asarray(measured, dtype=float)
+        else:
+            dpdt = (
+                np.asarray(estimate.linear_momentum_in_world) - np.asarray(prev.linear_momentum_in_world)
+            ) / dt
+            grf = np.asarray(estimate.ground_reaction_force_in_world, dtype=float)
+            raw = dpdt - grf - self.weight_in_world
         if not np.all(np.isfinite(raw)):
             return self.force_in_world
         a = dt / (self.lowpass_s + dt)

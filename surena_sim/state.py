@@ -114,6 +114,9 @@ class StateEstimate:
         foot_wrenches: measured wrench per foot in contact, keyed ``"left"`` / ``"right"``.
         push_force_true_in_world: the true external push, shape ``(3,)`` in [N]; set only for
             controllers in an explicitly labelled oracle mode, ``None`` otherwise.
+        external_force_in_world: the state estimator's measurement of the external force at the CoM from
+            the robot's sensors (one sample, unfiltered), shape ``(3,)`` in [N]; ``None`` where the
+            estimator gives none (then a controller's push estimate differentiates the linear momentum).
 
     """
 
@@ -132,3 +135,4 @@ class StateEstimate:
     torso_tilt_in_world: np.ndarray = field(default_factory=lambda: np.zeros(2))
     foot_wrenches: dict[str, FootWrench] = field(default_factory=dict)
     push_force_true_in_world: np.ndarray | None = None
+    external_force_in_world: np.ndarray | None = None

@@ -1,10 +1,12 @@
 """The push estimator: momentum balance with the measured ground reaction, on the lipm plant."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from surena_sim.controller import BalanceCommand
-from surena_sim.disturbance import PushEstimator
+from surena_sim.disturbance import InertialPushMeter, PushEstimator
 from surena_sim.plants.lipm import LipmPlant
 from surena_sim.scenario import Push, Scenario, SimSpec
 from surena_sim.state import RobotParams
@@ -55,3 +57,79 @@ def test_repeated_time_leaves_the_estimate_unchanged():
     est = PushEstimator(ROBOT.mass_kg, ROBOT.gravity_mps2)
     est.reset(e0)
     np.testing.assert_allclose(est.update(e0), 0.0)
+
+
+# --- the inertial push meter (IMU + joint kinematics + ground reaction) ------------------------------------
+
+G = np.array([0.0, 0.0, -9.81])
+
+
+def test_inertial_meter_is_newton_with_the_base_acceleration_and_the_relative_com_rate():
+    """Closed form: base acceleration a, CoM velocity relative to the base rising by r per second, GRF f:
+    F_ext = m (a + r) - f - m g; a base velocity that jumps (a foot sliding under the kinematics) cancels."""
+    meter = InertialPushMeter(G)
+    m, a, r = 90.0, np.array([0.5, -0.2, 0.1]), np.array([0.3, 0.4, 0.0])
+    grf = np.array([10.0, -20.0, 900.0])
+    assert meter.update(0.0, a, np.zeros(3), np.zeros(3), grf, m) is None  # the first sample starts it
+    dt = 0.001
+    for k, jump in enumerate([0.0, 0.05, -0.2, 0.0], start=1):
+        v_base = np.array([jump, 2 * jump, 0.0])
+        cdot = v_base + r * k * dt
+        force = meter.update(k * dt, a, cdot, v_base, grf, m)
+        np.testing.assert_allclose(force, m * (a + r) - grf - m * G, atol=1e-6)
+    meter.reset()
+    assert meter.update(1.0, a, np.zeros(3), np.zeros(3), grf, m) is None
+
+
+def test_push_estimator_uses_the_measurement_an_estimate_carries():
+    """With ``external_force_in_world`` set the momentum difference is not used (it would read 0 here)."""
+    sc = Scenario(name="t", sim=SimSpec(plant="lipm"))
+    plant = LipmPlant(sc, ROBOT, FOOT, 0.001)
+    e0 = plant.reset()
+    est = PushEstimator(ROBOT.mass_kg, ROBOT.gravity_mps2, lowpass_s=0.0)
+    est.reset(e0)
+    weight = np.array([0.0, 0.0, ROBOT.mass_kg * ROBOT.gravity_mps2])
+    e1 = dataclasses.replace(
+        e0,
+        time_s=0.001,
+        ground_reaction_force_in_world=weight,
+        external_force_in_world=np.array([120.0, -40.0, 0.0]),
+    )
+    np.testing.assert_allclose(est.update(e1), [120.0, -40.0, 0.0])
+    e2 = dataclasses.replace(e1, time_s=0.002, external_force_in_world=None)
+    np.testing.assert_allclose(est.update(e2), 0.0, atol=1e-9)  # momentum unchanged, GRF = weight
+
+
+def test_a_beam_push_is_estimated_from_the_sensors_while_the_sole_slides():
+    """400 N across the beam for 0.05 s (the right sole slides over the beam, > 2 mm, while the upper body
+    swings): the cp_mpc push estimate from the kinematic_inertial estimate follows the true push (within
+    25 N from 10 ms after its start to its end) and reads no push afterwards (rms < 15 N over the next
+    0.6 s). Differentiating the leg-kinematics momentum read the sole's sliding as pushes of 250 N."""
+    from surena_sim.controller import build_controller
+    from surena_sim.plants import make_plant, robot_params_for
+    from surena_sim.runner import resolve_scenario, simulate, summarize
+
+    sc = resolve_scenario(
+        "paper-lumber", None, ["push.0.force=[0.0, 400.0, 0.0]", "duration=1.7", "sim.allow_short=true"], None
+    )
+    robot = robot_params_for(sc)
+    ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
+    plant = make_plant(sc, robot=robot)
+    rows = []
+    step = plant.step
+
+    def recording_step(command, pushes):
+        sample = step(command, pushes)
+        rows.append(
+            (sample.estimate.time_s, *ctrl.estimator.force_in_world[:2], *sample.push_force_in_world[:2])
+        )
+        return sample
+
+    plant.step = recording_step
+    summary = summarize(sc, sc.controller.name, plant.name, simulate(sc, ctrl, plant))
+    assert summary["foot_slip_m"] > 0.002
+    t, est, true = np.array(rows)[:, 0], np.array(rows)[:, 1:3], np.array(rows)[:, 3:5]
+    during = (t > 1.01) & (t < 1.05 - 1e-9)
+    after = (t > 1.06) & (t < 1.7)
+    assert float(np.max(np.abs(est[during] - true[during]))) < 25.0
+    assert float(np.sqrt(np.mean(np.sum(est[after] ** 2, axis=1)))) < 15.0

@@ -139,6 +139,7 @@ class KinematicInertialEstimator:
         self._alpha = self.dt / (tau + self.dt)
         self._beta = self.dt / (float(aiding_time_constant_s) + self.dt)
         self._accel_error = np.zeros(3)
+        self._a_world = np.zeros(3)
         self._aided = False
         self.threshold_N = float(contact_force_threshold_N)
         #: the estimated state: ``qpos`` / ``qvel`` estimated, kinematics computed, ``sensordata`` as read
@@ -225,6 +226,7 @@ class KinematicInertialEstimator:
         self._bias = np.zeros(3) if gyro_bias0 is None else np.array(gyro_bias0, dtype=float)
         self._P = np.eye(6) * 1e-8
         self._accel_error = np.zeros(3)
+        self._a_world = np.zeros(3)
         self._aided = False
         self._q_prev = np.array(qpos0[7:], dtype=float)
         self._qj = np.array(qpos0[7:], dtype=float)
@@ -355,6 +357,7 @@ class KinematicInertialEstimator:
         accel = readings.accel_in_imu
         norm_a = math.sqrt(float(accel.dot(accel)))  # what np.linalg.norm computes for a vector
         a_world = R_site @ accel + self._gravity if norm_a > 1e-6 else np.zeros(3)
+        self._a_world = a_world
         self._v = self._v + dt * a_world
         self._p = self._p + dt * self._v
         self._P = self._F @ self._P @ self._F.T + self._Q
@@ -451,6 +454,15 @@ class KinematicInertialEstimator:
             d.qvel[0:3] = self._v
             self._kinematics()
         return d
+
+    @property
+    def base_acceleration_in_world(self) -> np.ndarray:
+        """The base (IMU site) acceleration of the last update, ``R a_imu + g``, shape ``(3,)`` in [m/s^2].
+
+        It is what the accelerometer measured over the last physics step, whatever the feet did: a sliding
+        stance sole does not enter it (it does enter the leg-kinematics velocity).
+        """
+        return self._a_world.copy()
 
     @property
     def gyro_bias_estimate(self) -> np.ndarray:

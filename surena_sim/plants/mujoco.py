@@ -55,6 +55,7 @@ import numpy as np
 from surena_sim import robot as rb
 from surena_sim.contacts import small_convex_hull
 from surena_sim.controller import BalanceCommand
+from surena_sim.disturbance import InertialPushMeter
 from surena_sim.errors import ModelError
 from surena_sim.estimate import StateEstimator
 from surena_sim.estimation.adaptation import ModelAdaptation
@@ -237,6 +238,11 @@ class MujocoPlant:
         self.centroidal: CentroidalEstimator | None = None
         if self._kinematic and scenario.estimator.centroidal == "ft_fusion":
             self.centroidal = CentroidalEstimator(self.control_period_s, self.model.opt.gravity)
+        #: the push measured from the IMU and the joint kinematics (kinematic_inertial only; see
+        #: :mod:`surena_sim.disturbance`)
+        self.push_meter: InertialPushMeter | None = None
+        if self._kinematic:
+            self.push_meter = InertialPushMeter(self.model.opt.gravity)
         self._force_idx = np.array(
             [self.scene.ankle_force_adr[s] + i for s in SIDES for i in range(3)], dtype=int
         )
@@ -381,6 +387,8 @@ class MujocoPlant:
             self._set_model_mass(self.adaptation.mass_kg)
         if self.centroidal is not None:
             self.centroidal.restart()
+        if self.push_meter is not None:
+            self.push_meter.reset()
         if self._wbc is not None:
             rb.mj_to_pin_q(d.qpos, self._q)
             rb.mj_to_pin_v(d.qpos, d.qvel, self._v)
@@ -566,6 +574,17 @@ class MujocoPlant:
             trunk = sense.xmat[self._torso].reshape(3, 3)
             if self.adaptation.update(estimate, rate, trunk):
                 self._set_model_mass(self.adaptation.mass_kg)
+        if self.push_meter is not None:
+            force = self.push_meter.update(
+                estimate.time_s,
+                self.base_estimator.base_acceleration_in_world,  # type: ignore[union-attr]
+                estimate.com_velocity_in_world,
+                sense.qvel[0:3],
+                estimate.ground_reaction_force_in_world,
+                self.estimator.mass_kg,
+            )
+            if force is not None:
+                estimate = dataclasses.replace(estimate, external_force_in_world=force)
         if self.centroidal is not None:
             estimate = self.centroidal.fuse(estimate, self.estimator.mass_kg)
         if self.truth_estimator is None:
