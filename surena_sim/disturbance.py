@@ -18,10 +18,10 @@ ground reaction measured by the foot sensors, ``g = (0, 0, -9.81)``). Two ways t
 over each estimate interval, with the ground reaction measured at the interval's end: a new command
 changes the ground reaction at the start of an interval, so the sample taken there belongs to the previous
 command (a trapezoid rule would err by ``m omega^2 delta_cmp / 2``, ~10 N for a 1.5 cm CMP step), while
-within an interval the reaction drifts only with the CoM (``m omega^2 v dt``, ~0.1 N at 1 kHz). Then a
-first-order low-pass
-of time constant ``lowpass_s`` (sensor noise). Plant-agnostic: it reads only ``linear_momentum_in_world``
-and ``ground_reaction_force_in_world`` of :class:`~surena_sim.state.StateEstimate`, never the scenario.
+within an interval the reaction drifts only with the CoM (``m omega^2 v dt``, ~0.1 N at 1 kHz). Either
+way, then a first-order low-pass of time constant ``lowpass_s`` (sensor noise). Plant-agnostic: it reads
+only ``external_force_in_world``, or ``linear_momentum_in_world`` and ``ground_reaction_force_in_world``, of
+:class:`~surena_sim.state.StateEstimate`, never the scenario.
 The estimate lags a push by about one interval plus ``lowpass_s``; the MPC decides how an estimate is
 extrapolated over its horizon (the push is not known to persist: see ``surena_controllers.cp_mpc``).
 """

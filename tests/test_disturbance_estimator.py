@@ -1,4 +1,5 @@
-"""The push estimator: momentum balance with the measured ground reaction, on the lipm plant."""
+"""The push estimate: momentum balance with the measured ground reaction (lipm plant), and the inertial
+measurement from the IMU and the joint kinematics (closed form, and on the full body on the beam)."""
 
 import dataclasses
 
@@ -128,7 +129,8 @@ def test_a_beam_push_is_estimated_from_the_sensors_while_the_sole_slides():
     plant.step = recording_step
     summary = summarize(sc, sc.controller.name, plant.name, simulate(sc, ctrl, plant))
     assert summary["foot_slip_m"] > 0.002
-    t, est, true = np.array(rows)[:, 0], np.array(rows)[:, 1:3], np.array(rows)[:, 3:5]
+    table = np.array(rows)
+    t, est, true = table[:, 0], table[:, 1:3], table[:, 3:5]
     during = (t > 1.01) & (t < 1.05 - 1e-9)
     after = (t > 1.06) & (t < 1.7)
     assert float(np.max(np.abs(est[during] - true[during]))) < 25.0
