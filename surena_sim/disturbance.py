@@ -32,6 +32,9 @@ import numpy as np
 
 from surena_sim.state import StateEstimate
 
+#: the push meter's low-pass with a noisy IMU or quantised encoders, in [s] (see :func:`meter_lowpass_s`)
+NOISY_SENSOR_METER_LOWPASS_S = 0.008
+
 
 class InertialPushMeter:
     """One-sample external-force measurement from the IMU, the joint kinematics and the ground reaction.
@@ -39,23 +42,32 @@ class InertialPushMeter:
     ``F_ext = m (a_base + ((cdot - v_base)_k - (cdot - v_base)_{k-1}) / dt) - GRF_k - m g`` (see the module
     docstring), with ``a_base`` the accelerometer's acceleration of the base over the last physics step
     (rotated to the world, gravity added back) and ``cdot``, ``v_base`` from one kinematic state (the same
-    base estimate), so that the base estimate's own error cancels. Unfiltered: the consumer low-passes it
-    (:class:`PushEstimator`). A Kalman filter on ``c - p_base`` with the force as a state was tried in its
-    place: its lag and overshoot at a push's edges made the MPC's loop through it unstable in quiet stance.
+    base estimate), so that the base estimate's own error cancels. Then a first-order low-pass of time
+    constant ``lowpass_s`` (0: none), for noisy sensors: the gyro's noise enters through ``omega x (c - p)``
+    differentiated and quantised encoders through the differentiated joint velocities (see
+    :func:`meter_lowpass_s`); consumers may filter further (:class:`PushEstimator`). A Kalman filter on
+    ``c - p_base`` with the force as a state was tried in place of the difference: its lag and overshoot at a
+    push's edges made the MPC's loop through it unstable in quiet stance.
 
     Args:
         gravity_in_world: gravity, shape ``(3,)`` in [m/s^2].
+        lowpass_s: time constant of the low-pass on the measurement, in [s] (0: the raw measurement).
 
     """
 
-    def __init__(self, gravity_in_world: np.ndarray) -> None:
+    def __init__(self, gravity_in_world: np.ndarray, lowpass_s: float = 0.0) -> None:
+        if not lowpass_s >= 0.0:
+            raise ValueError(f"InertialPushMeter: need lowpass_s >= 0, got {lowpass_s}")
         self.gravity_in_world = np.array(gravity_in_world, dtype=float)
+        self.lowpass_s = float(lowpass_s)
         self._time: float | None = None
         self._relative = np.zeros(3)
+        self._force: np.ndarray | None = None
 
     def reset(self) -> None:
         """Forget the last sample: the next :meth:`update` only starts the difference (returns ``None``)."""
         self._time = None
+        self._force = None
 
     def update(
         self,
@@ -90,7 +102,34 @@ class InertialPushMeter:
         force = mass_kg * (accel - self.gravity_in_world) - np.asarray(
             ground_reaction_force_in_world, dtype=float
         )
-        return force if bool(np.all(np.isfinite(force))) else None
+        if not bool(np.all(np.isfinite(force))):
+            return None if self._force is None else self._force.copy()
+        if self._force is None or self.lowpass_s <= 0.0:
+            self._force = force
+        else:
+            self._force = self._force + dt / (self.lowpass_s + dt) * (force - self._force)
+        return self._force.copy()
+
+
+def meter_lowpass_s(gyro_noise_radps: float, accel_noise_mps2: float, encoder_resolution_rad: float) -> float:
+    """Return the low-pass of :class:`InertialPushMeter` for a sensor datasheet, in [s].
+
+    0 with an exact IMU and exact encoders (the raw measurement is then within the F/T noise of the truth),
+    else ``NOISY_SENSOR_METER_LOWPASS_S``. Measured on the SURENA model on the rock in quiet stance at 1 kHz
+    (raw measurement, std per horizontal axis): gyro 0.005 rad/s 72-84 N, 14-bit encoders 34-42 N,
+    accelerometer 0.05 m/s^2 4.8 N, ankle F/T 1 N 1.0 N; with 10 ms of filtering (the meter's and the
+    controller's) the gyro's share falls to 5 N and the encoders' to 11 N, where the paper push is still
+    seen within about 10 ms of its start. F/T noise alone passes at its own size and is not filtered.
+
+    Args:
+        gyro_noise_radps: gyro noise std per sample, in [rad/s].
+        accel_noise_mps2: accelerometer noise std per sample, in [m/s^2].
+        encoder_resolution_rad: joint encoder resolution, in [rad] (0: exact).
+
+    """
+    if gyro_noise_radps > 0.0 or accel_noise_mps2 > 0.0 or encoder_resolution_rad > 0.0:
+        return NOISY_SENSOR_METER_LOWPASS_S
+    return 0.0
 
 
 class PushEstimator:

@@ -188,11 +188,15 @@ class EstimatorSpec:
     ``centroidal`` (``kinematic_inertial`` only): ``"ft_fusion"`` (default) fuses the kinematic CoM,
     CoM velocity and angular momentum with the ankle F/T sensors' momentum rates
     (:mod:`surena_sim.estimation.centroidal`); ``"kinematic"`` gives the kinematic ones as they are.
+    ``push_lowpass`` (``kinematic_inertial`` only): time constant of the low-pass on the IMU push
+    measurement, in [s]; absent (``None``): chosen from ``[sensors]`` by
+    :func:`surena_sim.disturbance.meter_lowpass_s` (0 with an exact IMU and encoders).
     """
 
     name: str = "kinematic_inertial"
     adapt_model: bool = True
     centroidal: str = "ft_fusion"
+    push_lowpass: float | None = None
 
 
 @dataclass(frozen=True)
@@ -446,7 +450,7 @@ _TOP_KEYS = (
     "robot",
 )
 _ROBOT_KEYS = ("name", "path", *ROBOT_ROLE_KEYS, "scale_push")
-_ESTIMATOR_KEYS = ("name", "adapt_model", "centroidal")
+_ESTIMATOR_KEYS = ("name", "adapt_model", "centroidal", "push_lowpass")
 _SENSOR_KEYS = ("gyro_noise", "gyro_bias", "accel_noise", "encoder_resolution", "force_noise", "torque_noise")
 _MISMATCH_KEYS = ("mass_scale", "inertia_scale", "com_offset", "friction")
 _TERRAIN_KEYS = ("kind", "friction")
@@ -600,6 +604,11 @@ def scenario_from_dict(
             CENTROIDAL_MODES,
             "centroidal estimate",
         ),
+        push_lowpass=(
+            None
+            if e.get("push_lowpass") is None
+            else chk.number(e["push_lowpass"], "estimator.push_lowpass", ge=0.0, le=1.0)
+        ),
     )
     se = chk.table(top.get("sensors", {}), "sensors", _SENSOR_KEYS)
     sensors = SensorSpec(**{k: chk.number(se.get(k, 0.0), f"sensors.{k}", ge=0.0) for k in _SENSOR_KEYS})
@@ -718,11 +727,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "allow_short": scenario.sim.allow_short,
             "control_delay": scenario.sim.control_delay,
         },
-        "estimator": {
-            "name": scenario.estimator.name,
-            "adapt_model": scenario.estimator.adapt_model,
-            "centroidal": scenario.estimator.centroidal,
-        },
+        "estimator": _estimator_to_dict(scenario.estimator),
         "sensors": dataclasses.asdict(scenario.sensors),
         "mismatch": _mismatch_to_dict(scenario.mismatch),
         "robot": _robot_to_dict(scenario.robot),
@@ -748,6 +753,18 @@ def _robot_to_dict(robot: RobotSpec) -> dict[str, Any]:
     # the pushes are written as applied (already scaled): scale_push is not written again
     out: dict[str, Any] = {"path": robot.path} if robot.path is not None else {"name": robot.name}
     out.update(dict(robot.overrides))
+    return out
+
+
+def _estimator_to_dict(estimator: EstimatorSpec) -> dict[str, Any]:
+    """``[estimator]`` as TOML: ``push_lowpass`` only when set (TOML has no null; absent means automatic)."""
+    out: dict[str, Any] = {
+        "name": estimator.name,
+        "adapt_model": estimator.adapt_model,
+        "centroidal": estimator.centroidal,
+    }
+    if estimator.push_lowpass is not None:
+        out["push_lowpass"] = estimator.push_lowpass
     return out
 
 

@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from surena_sim.controller import BalanceCommand
-from surena_sim.disturbance import InertialPushMeter, PushEstimator
+from surena_sim.disturbance import (
+    NOISY_SENSOR_METER_LOWPASS_S,
+    InertialPushMeter,
+    PushEstimator,
+    meter_lowpass_s,
+)
 from surena_sim.plants.lipm import LipmPlant
 from surena_sim.scenario import Push, Scenario, SimSpec
 from surena_sim.state import RobotParams
@@ -80,6 +85,72 @@ def test_inertial_meter_is_newton_with_the_base_acceleration_and_the_relative_co
         np.testing.assert_allclose(force, m * (a + r) - grf - m * G, atol=1e-6)
     meter.reset()
     assert meter.update(1.0, a, np.zeros(3), np.zeros(3), grf, m) is None
+
+
+def test_inertial_meter_lowpass_is_a_first_order_filter():
+    """A ground reaction stepping by -df at the second sample: the k-th filtered sample reads
+    ``df (1 - (tau / (tau + dt))^k)`` (the first sample starts the filter at its own value, 0 here)."""
+    tau, dt, m = 0.008, 0.001, 80.0
+    meter = InertialPushMeter(G, lowpass_s=tau)
+    weight = -m * G
+    meter.update(0.0, np.zeros(3), np.zeros(3), np.zeros(3), weight, m)
+    np.testing.assert_allclose(meter.update(dt, np.zeros(3), np.zeros(3), np.zeros(3), weight, m), 0.0)
+    step = np.array([30.0, -60.0, 0.0])
+    for k in range(1, 40):
+        force = meter.update((k + 1) * dt, np.zeros(3), np.zeros(3), np.zeros(3), weight - step, m)
+        np.testing.assert_allclose(force, step * (1.0 - (tau / (tau + dt)) ** k), atol=1e-9)
+    meter.reset()
+    assert meter.update(1.0, np.zeros(3), np.zeros(3), np.zeros(3), weight, m) is None
+    with pytest.raises(ValueError, match="lowpass_s"):
+        InertialPushMeter(G, lowpass_s=-1.0)
+
+
+def test_meter_lowpass_follows_the_sensor_datasheet():
+    """Exact IMU and encoders: the raw measurement; any IMU noise or encoder quantisation: the filter."""
+    assert meter_lowpass_s(0.0, 0.0, 0.0) == 0.0
+    for noisy in [(0.005, 0.0, 0.0), (0.0, 0.05, 0.0), (0.0, 0.0, 2 * np.pi / 2**14)]:
+        assert meter_lowpass_s(*noisy) == NOISY_SENSOR_METER_LOWPASS_S > 0.0
+
+
+def test_realistic_sensors_leave_a_small_push_estimate_in_quiet_stance():
+    """MEMS IMU, 14-bit encoders and the F/T noise on the rock, no push: the cp_mpc push estimate stays
+    under 20 N std per horizontal axis with the datasheet's meter filter (33 N unfiltered, measured), and
+    ``estimator.push_lowpass`` overrides the choice."""
+    from surena_sim.controller import build_controller
+    from surena_sim.plants import make_plant, robot_params_for
+    from surena_sim.runner import resolve_scenario, simulate
+
+    realistic = [
+        "sensors.gyro_noise=0.005",
+        "sensors.accel_noise=0.05",
+        f"sensors.encoder_resolution={2 * np.pi / 2**14!r}",
+        "sensors.force_noise=1.0",
+        "sensors.torque_noise=0.05",
+    ]
+    quiet = ["duration=0.95", "sim.allow_short=true", "push.0.start=0.9", "push.0.duration=0.01"]
+    quiet.append("push.0.force=[0.0, 0.0, 0.0]")
+    sc = resolve_scenario("paper-rock", None, [*quiet, *realistic], None)
+    robot = robot_params_for(sc)
+    ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
+    plant = make_plant(sc, robot=robot)
+    assert plant.push_meter is not None and plant.push_meter.lowpass_s == NOISY_SENSOR_METER_LOWPASS_S
+    rows = []
+    step = plant.step
+
+    def recording_step(command, pushes):
+        sample = step(command, pushes)
+        rows.append((sample.estimate.time_s, *ctrl.estimator.force_in_world[:2]))
+        return sample
+
+    plant.step = recording_step
+    simulate(sc, ctrl, plant)
+    table = np.array(rows)
+    quiet_part = table[table[:, 0] > 0.2, 1:3]
+    assert float(np.max(np.std(quiet_part, axis=0))) < 20.0
+    override = resolve_scenario("paper-rock", None, [*quiet, *realistic, "estimator.push_lowpass=0.0"], None)
+    assert make_plant(override, robot=robot).push_meter.lowpass_s == 0.0
+    ideal = resolve_scenario("paper-rock", None, quiet, None)
+    assert make_plant(ideal, robot=robot).push_meter.lowpass_s == 0.0
 
 
 def test_push_estimator_uses_the_measurement_an_estimate_carries():

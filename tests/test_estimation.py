@@ -217,6 +217,8 @@ def test_mismatched_model_scales_masses_and_moves_the_trunk_com() -> None:
             ['estimator.centroidal="kalman"'],
             r"estimator.centroidal: unknown centroidal estimate 'kalman' \(valid: ft_fusion, kinematic\)",
         ),
+        (["estimator.push_lowpass=-0.01"], r"paper-rock.toml: estimator.push_lowpass: must be >= 0"),
+        (['estimator.push_lowpass="auto"'], r"estimator.push_lowpass: must be a number, got 'auto'"),
     ],
 )
 def test_bad_sensing_input_is_one_line_naming_file_and_key(overrides, pattern) -> None:
@@ -234,6 +236,7 @@ def test_new_keys_round_trip_and_alias() -> None:
             "sim.control_delay=0.002",
             "mismatch.mass_scale=1.05",
             "mismatch.friction=0.5",
+            "estimator.push_lowpass=0.02",
             'push.0.body="torso"',
             "push.0.point=[0.0, 0.0, 0.2]",
         ],
@@ -241,6 +244,8 @@ def test_new_keys_round_trip_and_alias() -> None:
     again = scenario_from_dict(scenario_to_dict(sc), source=sc.source)
     assert again == sc
     assert sc.pushes[0].body == "torso" and sc.mismatch.friction == 0.5
+    assert sc.estimator.push_lowpass == 0.02
+    assert "push_lowpass" not in scenario_to_dict(load_scenario("paper-rock"))["estimator"]  # absent: auto
     alias = Scenario(name="t", sim=SimSpec(sensor_noise=0.7), sensors=SensorSpec(torque_noise=0.1))
     assert alias.force_noise_N == 0.7 and alias.torque_noise_Nm == 0.1
 

@@ -55,7 +55,7 @@ import numpy as np
 from surena_sim import robot as rb
 from surena_sim.contacts import small_convex_hull
 from surena_sim.controller import BalanceCommand
-from surena_sim.disturbance import InertialPushMeter
+from surena_sim.disturbance import InertialPushMeter, meter_lowpass_s
 from surena_sim.errors import ModelError
 from surena_sim.estimate import StateEstimator
 from surena_sim.estimation.adaptation import ModelAdaptation
@@ -242,7 +242,14 @@ class MujocoPlant:
         #: :mod:`surena_sim.disturbance`)
         self.push_meter: InertialPushMeter | None = None
         if self._kinematic:
-            self.push_meter = InertialPushMeter(self.model.opt.gravity)
+            lowpass = scenario.estimator.push_lowpass
+            if lowpass is None:
+                lowpass = meter_lowpass_s(
+                    scenario.sensors.gyro_noise,
+                    scenario.sensors.accel_noise,
+                    scenario.sensors.encoder_resolution,
+                )
+            self.push_meter = InertialPushMeter(self.model.opt.gravity, lowpass)
         self._force_idx = np.array(
             [self.scene.ankle_force_adr[s] + i for s in SIDES for i in range(3)], dtype=int
         )
