@@ -191,12 +191,15 @@ class EstimatorSpec:
     ``push_lowpass`` (``kinematic_inertial`` only): time constant of the low-pass on the IMU push
     measurement, in [s]; absent (``None``): chosen from ``[sensors]`` by
     :func:`surena_sim.disturbance.meter_lowpass_s` (0 with an exact IMU and encoders).
+    ``adapt_time_constant``: time constant of the model adaptation's CoM-offset integrator, in [s]
+    (:class:`surena_sim.estimation.adaptation.AdaptationGains`, ``com_time_constant_s``).
     """
 
     name: str = "kinematic_inertial"
     adapt_model: bool = True
     centroidal: str = "ft_fusion"
     push_lowpass: float | None = None
+    adapt_time_constant: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -450,7 +453,7 @@ _TOP_KEYS = (
     "robot",
 )
 _ROBOT_KEYS = ("name", "path", *ROBOT_ROLE_KEYS, "scale_push")
-_ESTIMATOR_KEYS = ("name", "adapt_model", "centroidal", "push_lowpass")
+_ESTIMATOR_KEYS = ("name", "adapt_model", "centroidal", "push_lowpass", "adapt_time_constant")
 _SENSOR_KEYS = ("gyro_noise", "gyro_bias", "accel_noise", "encoder_resolution", "force_noise", "torque_noise")
 _MISMATCH_KEYS = ("mass_scale", "inertia_scale", "com_offset", "friction")
 _TERRAIN_KEYS = ("kind", "friction")
@@ -609,6 +612,12 @@ def scenario_from_dict(
             if e.get("push_lowpass") is None
             else chk.number(e["push_lowpass"], "estimator.push_lowpass", ge=0.0, le=1.0)
         ),
+        adapt_time_constant=chk.number(
+            e.get("adapt_time_constant", EstimatorSpec.adapt_time_constant),
+            "estimator.adapt_time_constant",
+            gt=0.0,
+            le=10.0,
+        ),
     )
     se = chk.table(top.get("sensors", {}), "sensors", _SENSOR_KEYS)
     sensors = SensorSpec(**{k: chk.number(se.get(k, 0.0), f"sensors.{k}", ge=0.0) for k in _SENSOR_KEYS})
@@ -762,6 +771,7 @@ def _estimator_to_dict(estimator: EstimatorSpec) -> dict[str, Any]:
         "name": estimator.name,
         "adapt_model": estimator.adapt_model,
         "centroidal": estimator.centroidal,
+        "adapt_time_constant": estimator.adapt_time_constant,
     }
     if estimator.push_lowpass is not None:
         out["push_lowpass"] = estimator.push_lowpass

@@ -219,6 +219,10 @@ def test_mismatched_model_scales_masses_and_moves_the_trunk_com() -> None:
         ),
         (["estimator.push_lowpass=-0.01"], r"paper-rock.toml: estimator.push_lowpass: must be >= 0"),
         (['estimator.push_lowpass="auto"'], r"estimator.push_lowpass: must be a number, got 'auto'"),
+        (
+            ["estimator.adapt_time_constant=0.0"],
+            r"paper-rock.toml: estimator.adapt_time_constant: must be > 0",
+        ),
     ],
 )
 def test_bad_sensing_input_is_one_line_naming_file_and_key(overrides, pattern) -> None:
@@ -237,6 +241,7 @@ def test_new_keys_round_trip_and_alias() -> None:
             "mismatch.mass_scale=1.05",
             "mismatch.friction=0.5",
             "estimator.push_lowpass=0.02",
+            "estimator.adapt_time_constant=0.1",
             'push.0.body="torso"',
             "push.0.point=[0.0, 0.0, 0.2]",
         ],
@@ -245,6 +250,7 @@ def test_new_keys_round_trip_and_alias() -> None:
     assert again == sc
     assert sc.pushes[0].body == "torso" and sc.mismatch.friction == 0.5
     assert sc.estimator.push_lowpass == 0.02
+    assert sc.estimator.adapt_time_constant == 0.1
     assert "push_lowpass" not in scenario_to_dict(load_scenario("paper-rock"))["estimator"]  # absent: auto
     alias = Scenario(name="t", sim=SimSpec(sensor_noise=0.7), sensors=SensorSpec(torque_noise=0.1))
     assert alias.force_noise_N == 0.7 and alias.torque_noise_Nm == 0.1

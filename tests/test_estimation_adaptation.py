@@ -159,3 +159,34 @@ def test_closed_loop_adaptation_finds_the_mismatch_on_the_rock() -> None:
         est = sample.estimate
     horizontal = np.linalg.norm(est.com_in_world[:2] - plant_off.true_state.com_in_world[:2])
     assert horizontal > 1.5e-3, horizontal
+
+
+def test_adapt_time_constant_sets_how_fast_the_offset_is_found() -> None:
+    """``[estimator] adapt_time_constant`` is the CoM integrator's time constant: on the rock with a 1 cm
+    trunk CoM error, after 0.15 s of stance a 0.05 s constant has found most of the closed-form correction
+    and a 0.5 s constant much less (a first-order filter: 1 - exp(-3) against 1 - exp(-0.3))."""
+    found = {}
+    for tau in (0.05, 0.5):
+        sc = load_scenario(
+            "quiet-stance",
+            [
+                'terrain.kind="rock"',
+                'stance.support="right"',
+                "mismatch.com_offset=[0.01, 0.0, 0.0]",
+                f"estimator.adapt_time_constant={tau}",
+            ],
+        )
+        plant = MujocoPlant(sc)
+        assert plant.adaptation is not None
+        assert plant.adaptation.gains.com_time_constant_s == tau
+        est = plant.reset()
+        for _ in range(150):
+            est = plant.step(_hold(est), ()).estimate
+        found[tau] = float(plant.adaptation.com_offset_in_world[0])
+    true_model = rb.pinocchio_model()
+    trunk = true_model.frames[true_model.getFrameId(rb.TORSO_BODY)].parentJoint
+    closed_form = (
+        -0.01 * float(true_model.inertias[trunk].mass) / float(sum(i.mass for i in true_model.inertias))
+    )
+    assert found[0.05] / closed_form > 0.8, found
+    assert found[0.5] / closed_form < 0.45, found

@@ -58,7 +58,7 @@ from surena_sim.controller import BalanceCommand
 from surena_sim.disturbance import InertialPushMeter, meter_lowpass_s
 from surena_sim.errors import ModelError
 from surena_sim.estimate import StateEstimator
-from surena_sim.estimation.adaptation import ModelAdaptation
+from surena_sim.estimation.adaptation import AdaptationGains, ModelAdaptation
 from surena_sim.estimation.centroidal import CentroidalEstimator
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
@@ -210,6 +210,7 @@ class MujocoPlant:
                 self.robot_description.torso_body,
                 float(np.linalg.norm(self.model.opt.gravity)),
                 self.control_period_s,
+                AdaptationGains(com_time_constant_s=scenario.estimator.adapt_time_constant),
             )
         self.estimator = StateEstimator(self.scene, pin_model=self._pin_model)
         #: the simulator's truth, for the verdict and the estimate's error (None: the estimate is the truth)
