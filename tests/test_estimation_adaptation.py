@@ -35,6 +35,13 @@ def _config(model) -> np.ndarray:
     return q
 
 
+def _whole_body_com_shift(trunk_shift_m: float) -> float:
+    """Closed form: the whole-body CoM shift [m] of moving the true trunk's CoM by ``trunk_shift_m``."""
+    model = rb.pinocchio_model()
+    trunk = model.frames[model.getFrameId(rb.TORSO_BODY)].parentJoint
+    return trunk_shift_m * float(model.inertias[trunk].mass) / float(sum(i.mass for i in model.inertias))
+
+
 def _quasi_static_estimate(model, data, q, com_true, mass_true) -> SimpleNamespace:
     """What the F/T sensors give in quiet stance: the weight through the true CoM's ground projection.
 
@@ -132,12 +139,8 @@ def test_closed_loop_adaptation_finds_the_mismatch_on_the_rock() -> None:
         sample = plant.step(_hold(est), ())
         est = sample.estimate
     ad = plant.adaptation
-    true_model = rb.pinocchio_model()
-    trunk = true_model.frames[true_model.getFrameId(rb.TORSO_BODY)].parentJoint
-    m_trunk = float(true_model.inertias[trunk].mass)
-    m_total = float(sum(i.mass for i in true_model.inertias))
     assert abs(ad.mass_scale * 1.05 - 1.0) < 3e-3, ad.mass_scale
-    assert abs(ad.com_offset_in_world[0] - (-0.01 * m_trunk / m_total)) < 3e-4, ad.com_offset_in_world
+    assert abs(ad.com_offset_in_world[0] - _whole_body_com_shift(-0.01)) < 3e-4, ad.com_offset_in_world
     assert abs(ad.com_offset_in_world[1]) < 3e-4
     horizontal = np.linalg.norm(est.com_in_world[:2] - plant.true_state.com_in_world[:2])
     assert horizontal < 3e-4, horizontal
@@ -183,10 +186,6 @@ def test_adapt_time_constant_sets_how_fast_the_offset_is_found() -> None:
         for _ in range(150):
             est = plant.step(_hold(est), ()).estimate
         found[tau] = float(plant.adaptation.com_offset_in_world[0])
-    true_model = rb.pinocchio_model()
-    trunk = true_model.frames[true_model.getFrameId(rb.TORSO_BODY)].parentJoint
-    closed_form = (
-        -0.01 * float(true_model.inertias[trunk].mass) / float(sum(i.mass for i in true_model.inertias))
-    )
+    closed_form = _whole_body_com_shift(-0.01)
     assert found[0.05] / closed_form > 0.8, found
     assert found[0.5] / closed_form < 0.45, found
