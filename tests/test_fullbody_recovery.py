@@ -96,3 +96,23 @@ def test_paper_lumber_recovers_with_the_lateral_hip_strategy() -> None:
     # the hip strategy: the CMP leaves the strip (by 1.9 cm since the beam's contacts are steady; the 20 cm
     # measured before came from the box-box collider dropping the sole to one contact point)
     assert np.nanmax(np.abs(cmp_y)) > half_width + 0.01
+
+
+def test_floor_push_at_67_5_deg_uses_the_hip_strategy_to_bring_the_cp_back() -> None:
+    """Both feet, 1363 N for 0.05 s along 67.5 deg (0.65 of the bound): the CP reaches the left sole's edge;
+    the lateral hip strategy must bring it back to the reference within 2 s of the push.
+
+    Regression: the split of the disc-shaped angle limit was re-chosen from the push estimate's decaying tail
+    (pointing along x), leaving the lateral axis 0.15 rad of lean; the robot then stood on the sole's outer
+    edge with the CP 0.155 m off for the rest of the run.
+    """
+    force = 1363.0 * np.array([np.cos(np.radians(67.5)), np.sin(np.radians(67.5)), 0.0])
+    result = run(
+        "paper-double-support",
+        write_outputs=False,
+        overrides=["duration=3.05", "sim.allow_short=true", f"push.0.force=[{force[0]}, {force[1]}, 0.0]"],
+    )
+    cp_error = result.trace["cp_error_m"]
+    assert cp_error[-1] < 0.02
+    assert np.nanmax(result.trace["torso_tilt_rad"]) > 0.3  # the hip strategy did the work
+    assert result.summary["foot_slip_m"] < 0.02 and result.summary["foot_tilt_rad"] < 0.1

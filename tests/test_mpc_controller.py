@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from surena_controllers.cp_mpc import CpMpcController
+from surena_controllers.cp_mpc.controller import PushEvent
 
 from surena_sim.controller import BalanceController, build_controller
 from surena_sim.errors import ControllerError
@@ -126,3 +127,26 @@ def test_unsurvivable_state_returns_a_command_and_reports_slack():
     assert cmd.diagnostics["slack_used"] == 1.0
     assert max(cmd.diagnostics["slack"], cmd.diagnostics["angle_slack_rad"]) > 1e-3
     assert abs(cmd.flywheel_torque_ref[1]) <= 190.0 + 1e-6
+
+
+def test_push_event_direction_is_the_impulse_not_the_decaying_tail():
+    """A 0.05 s push along 67.5 deg, then a tail along +x (its y part decayed first): the event's impulse
+    keeps pointing along the push (within a degree); a quiet gap longer than ``gap_s`` starts a new event."""
+    event = PushEvent(threshold_N=20.0)
+    push = 1363.0 * np.array([np.cos(np.radians(67.5)), np.sin(np.radians(67.5))])
+    t = 0.0
+    for _ in range(50):
+        t += 1e-3
+        assert event.update(t, push)
+    for tail in ([40.0, 5.0], [30.0, 0.0], [25.0, -3.0]):
+        t += 1e-3
+        assert event.update(t, np.array(tail))
+    angle = np.degrees(np.arctan2(event.impulse_Ns[1], event.impulse_Ns[0]))
+    assert angle == pytest.approx(67.5, abs=1.0)
+    assert np.linalg.norm(event.impulse_Ns) == pytest.approx(1363.0 * 0.05, rel=0.05)
+    t += 1e-3
+    assert not event.update(t, np.array([5.0, 5.0]))  # quiet: the impulse is kept
+    assert np.linalg.norm(event.impulse_Ns) > 60.0
+    t += 2 * event.gap_s
+    assert event.update(t, np.array([0.0, -100.0]))  # loud after a long gap: a new event
+    assert event.impulse_Ns[0] == 0.0 and event.impulse_Ns[1] < 0.0

@@ -47,7 +47,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -81,6 +81,51 @@ AXES = ("x", "y")
 SLACK_REPORT_THRESHOLD = 1e-3
 SPLIT_HOLD_ANGLE_RATIO = 0.2
 """The split is held while the upper-body tilt exceeds this fraction of its limit."""
+PUSH_EVENT_GAP_S = 0.1
+"""A push estimate below ``push_resolve_threshold`` for this long ends a push event, in [s]."""
+
+
+@dataclass
+class PushEvent:
+    """The impulse of the push being sensed, whose direction chooses the split of disc-shaped limits.
+
+    The estimate is integrated while its horizontal magnitude exceeds ``threshold_N``; an estimate below it
+    for ``gap_s`` ends the event (the next loud sample starts a new one). The direction of the impulse, not
+    of the latest sample, is the push's: the decaying tail of an estimate (its axes decay at different rates
+    and pick up the recovery's own momentum error) points anywhere, and a split taken from it can hand the
+    angle budget to the axis that needs none.
+
+    Attributes:
+        threshold_N: loudness threshold of the estimate, in [N].
+        gap_s: quiet time that ends an event, in [s].
+        impulse_Ns: the event's horizontal impulse so far, shape ``(2,)`` in [N s] (world x, y).
+
+    """
+
+    threshold_N: float
+    gap_s: float = PUSH_EVENT_GAP_S
+    impulse_Ns: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    _last_loud_s: float = -math.inf
+    _last_t_s: float | None = None
+
+    def reset(self) -> None:
+        """Forget every event."""
+        self.impulse_Ns = np.zeros(2)
+        self._last_loud_s = -math.inf
+        self._last_t_s = None
+
+    def update(self, t_s: float, force_in_world: np.ndarray) -> bool:
+        """Add the estimate at ``t_s`` [s] (shape ``(>=2,)`` in [N]); return whether it is loud."""
+        dt = 0.0 if self._last_t_s is None else max(t_s - self._last_t_s, 0.0)
+        self._last_t_s = t_s
+        horizontal = np.asarray(force_in_world, dtype=float)[:2]
+        if float(np.hypot(horizontal[0], horizontal[1])) <= self.threshold_N:
+            return False
+        if t_s - self._last_loud_s > self.gap_s:
+            self.impulse_Ns = np.zeros(2)
+        self.impulse_Ns = self.impulse_Ns + horizontal * max(dt, 1e-6)
+        self._last_loud_s = t_s
+        return True
 
 
 @dataclass(frozen=True)
@@ -288,6 +333,7 @@ class CpMpcController(BalanceController):
         self.usable_support = SupportInset(p.support_margin)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
         self._split_cache: dict[tuple[int, bytes], float] = {}
+        self.push_event = PushEvent(p.push_resolve_threshold)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.axes: list[_AxisSolver] = []
         for i in range(2):
@@ -367,11 +413,13 @@ class CpMpcController(BalanceController):
         self.n_failures = 0
         self.n_slack_used = 0
         self.last_diagnostics: dict[str, float] = {}
+        self._push_loud = False
 
     def reset(self, estimate: StateEstimate) -> None:
         """Start a run: the CoP state at the measured CoP (inside the polygon), no torque, no plan."""
         self._reset_counters()
         self._axis_torque, self._axis_angle = self._axis_limits(None)
+        self.push_event.reset()
         self.estimator.reset(estimate)
         self._cop = self.usable_support(estimate.support).closest_point(np.asarray(estimate.cop_in_world)[:2])
         for ax in self.axes:
@@ -389,6 +437,7 @@ class CpMpcController(BalanceController):
             force = np.zeros(3) if true_push is None else np.asarray(true_push, dtype=float)
         else:
             force = self.estimator.update(estimate)
+        self._push_loud = self.push_event.update(t, force)
         due = t - self._t_solve >= p.resolve_period - 1e-9
         if not due and self.resolve_on_push:
             due = bool(np.max(np.abs(force[:2] - self._force_at_solve[:2])) > p.push_resolve_threshold)
@@ -428,7 +477,7 @@ class CpMpcController(BalanceController):
         lo, hi = support.bounds()
         ref = support.center_in_world
         if self._split_shapes:
-            self._update_split(estimate, force, support)
+            self._update_split(estimate, support)
         margin = self.params.flywheel_angle_margin
         total_us, iters, slack, angle_slack, status = 0.0, 0, 0.0, 0.0, 0
         for ax in self.axes:
@@ -490,22 +539,22 @@ class CpMpcController(BalanceController):
         self.last_diagnostics = diag
         return dict(diag)
 
-    def _update_split(self, estimate: StateEstimate, force: np.ndarray, support: SupportPolygon) -> None:
-        """Re-split the disc-shaped limits for the push it estimates, while one is sensed.
+    def _update_split(self, estimate: StateEstimate, support: SupportPolygon) -> None:
+        """Re-split the disc-shaped limits for the push it senses, while one is sensed.
 
-        The split is the capturability bound's best one for a push along the estimated push on the usable
-        support, chosen while the push estimate's horizontal magnitude exceeds ``push_resolve_threshold`` and
-        the upper body is tilted by less than ``SPLIT_HOLD_ANGLE_RATIO`` of its limit; otherwise the last
-        split is held (through the recovery: a split that followed the CP error or a decaying estimate would
-        wander from axis to axis and take the budget from an axis already using it).
+        The split is the capturability bound's best one for a push along the impulse of the push event
+        (:class:`PushEvent`) on the usable support, chosen while the push estimate's horizontal magnitude
+        exceeds ``push_resolve_threshold`` and the upper body is tilted by less than
+        ``SPLIT_HOLD_ANGLE_RATIO`` of its limit; otherwise the last split is held (through the recovery: a
+        split that followed the CP error or a decaying estimate would wander from axis to axis and take the
+        budget from an axis already using it).
         """
-        direction = np.asarray(force, dtype=float)[:2]
-        if float(np.hypot(direction[0], direction[1])) <= self.params.push_resolve_threshold:
+        if not self._push_loud:
             return
         tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
         if self.limits.angle_ratio(tilt) > SPLIT_HOLD_ANGLE_RATIO:
             return
-        self._axis_torque, self._axis_angle = self._axis_limits(direction, support)
+        self._axis_torque, self._axis_angle = self._axis_limits(self.push_event.impulse_Ns, support)
 
     def _shifted_knots(self, ax: _AxisSolver, dt: float) -> tuple[np.ndarray, np.ndarray]:
         times = self.knot_times_s + dt
