@@ -99,30 +99,35 @@ class PushEvent:
         threshold_N: loudness threshold of the estimate, in [N].
         gap_s: quiet time that ends an event, in [s].
         impulse_Ns: the event's horizontal impulse so far, shape ``(2,)`` in [N s] (world x, y).
+        loud: whether the latest estimate exceeded ``threshold_N``.
 
     """
 
     threshold_N: float
     gap_s: float = PUSH_EVENT_GAP_S
-    impulse_Ns: np.ndarray = field(default_factory=lambda: np.zeros(2))
-    _last_loud_s: float = -math.inf
-    _last_t_s: float | None = None
+    impulse_Ns: np.ndarray = field(default_factory=lambda: np.zeros(2), init=False)
+    loud: bool = field(default=False, init=False)
+    _last_loud_s: float = field(default=-math.inf, init=False, repr=False)
+    _last_t_s: float | None = field(default=None, init=False, repr=False)
 
     def reset(self) -> None:
         """Forget every event."""
         self.impulse_Ns = np.zeros(2)
+        self.loud = False
         self._last_loud_s = -math.inf
         self._last_t_s = None
 
     def update(self, t_s: float, force_in_world: np.ndarray) -> bool:
-        """Add the estimate at ``t_s`` [s] (shape ``(>=2,)`` in [N]); return whether it is loud."""
+        """Add the estimate at ``t_s`` [s] (shape ``(>=2,)`` in [N]); return (and keep) whether it is loud."""
         dt = 0.0 if self._last_t_s is None else max(t_s - self._last_t_s, 0.0)
         self._last_t_s = t_s
         horizontal = np.asarray(force_in_world, dtype=float)[:2]
-        if float(np.hypot(horizontal[0], horizontal[1])) <= self.threshold_N:
+        self.loud = float(np.hypot(horizontal[0], horizontal[1])) > self.threshold_N
+        if not self.loud:
             return False
         if t_s - self._last_loud_s > self.gap_s:
             self.impulse_Ns = np.zeros(2)
+        # a loud first sample (dt = 0) still gives the impulse its direction
         self.impulse_Ns = self.impulse_Ns + horizontal * max(dt, 1e-6)
         self._last_loud_s = t_s
         return True
@@ -413,7 +418,6 @@ class CpMpcController(BalanceController):
         self.n_failures = 0
         self.n_slack_used = 0
         self.last_diagnostics: dict[str, float] = {}
-        self._push_loud = False
 
     def reset(self, estimate: StateEstimate) -> None:
         """Start a run: the CoP state at the measured CoP (inside the polygon), no torque, no plan."""
@@ -437,7 +441,7 @@ class CpMpcController(BalanceController):
             force = np.zeros(3) if true_push is None else np.asarray(true_push, dtype=float)
         else:
             force = self.estimator.update(estimate)
-        self._push_loud = self.push_event.update(t, force)
+        self.push_event.update(t, force)
         due = t - self._t_solve >= p.resolve_period - 1e-9
         if not due and self.resolve_on_push:
             due = bool(np.max(np.abs(force[:2] - self._force_at_solve[:2])) > p.push_resolve_threshold)
@@ -549,7 +553,7 @@ class CpMpcController(BalanceController):
         split that followed the CP error or a decaying estimate would wander from axis to axis and take the
         budget from an axis already using it).
         """
-        if not self._push_loud:
+        if not self.push_event.loud:
             return
         tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
         if self.limits.angle_ratio(tilt) > SPLIT_HOLD_ANGLE_RATIO:

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from surena_sim.scenario import EstimatorSpec
 from surena_sim.state import StateEstimate
 
 
@@ -42,7 +43,8 @@ class AdaptationGains:
     """Settings of :class:`ModelAdaptation`.
 
     Attributes:
-        com_time_constant_s: time constant of the CoM offset integrator, in [s].
+        com_time_constant_s: time constant of the CoM offset integrator, in [s] (default: the scenario's
+            ``[estimator] adapt_time_constant`` default).
         mass_time_constant_s: time constant of the mass-scale low-pass, in [s].
         quiet_com_speed_mps: adapt only while the CoM speed is below this, in [m/s].
         quiet_angular_rate_radps: ... and the base angular rate (gyro) below this, in [rad/s].
@@ -54,7 +56,7 @@ class AdaptationGains:
 
     """
 
-    com_time_constant_s: float = 0.25
+    com_time_constant_s: float = EstimatorSpec.adapt_time_constant
     mass_time_constant_s: float = 0.2
     quiet_com_speed_mps: float = 0.05
     quiet_angular_rate_radps: float = 0.2
