@@ -12,7 +12,11 @@ Two shapes are offered for each bound (``"box"`` or ``"disc"``):
 
 The defaults of :func:`surena_sim.robot.robot_params` (derived from the robot's joint ranges and torque
 limits there) are a **box on the torque** (the hip roll and pitch motors are independent) and a **disc on the
-angle** (the paper's 1.5 rad limit is the lean of the upper body, whatever its direction). The stress bound,
+angle** (the paper's 1.5 rad limit is the lean of the upper body, whatever its direction). The angle limit may
+differ between the two signs of an axis (``angle_negative_rad``): on one foot the stance hip is already
+rolled towards the lifted leg and has less range that way (:mod:`surena_sim.joint_flywheel`). A push is
+caught by a lean along it, so the bound takes the limits of that sign (:meth:`FlywheelLimits.toward`) and
+``cp_mpc``'s per-axis QPs bound their angle state by the two signs' limits on the two sides. The stress bound,
 the ``lipm`` plant and ``cp_mpc`` all apply the same :class:`FlywheelLimits`.
 
 A per-axis controller (``cp_mpc`` solves one QP per axis) cannot express a disc. It splits the disc into a
@@ -24,7 +28,7 @@ box whose corner lies on the disc (:meth:`FlywheelLimits.split`). The bound maxi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -59,9 +63,13 @@ class FlywheelLimits:
 
     Attributes:
         torque_Nm: ``(|Hdot_x|, |Hdot_y|)`` limits, in [N m] (>= 0; 0 disables that axis's hip strategy).
-        angle_rad: ``(|roll|, |pitch|)`` limits, in [rad] (> 0).
+        angle_rad: ``(roll, pitch)`` limits towards the positive sign (a turn about +x, +y), in [rad] (> 0);
+            both signs unless ``angle_negative_rad`` is given.
         torque_shape: ``"box"`` or ``"disc"`` (see the module docstring).
         angle_shape: ``"box"`` or ``"disc"``.
+        angle_negative_rad: ``(roll, pitch)`` limits towards the negative sign (about -x, -y), in [rad] (> 0);
+            ``None``: the same as ``angle_rad``. On one foot the stance hip is already rolled towards the
+            lifted leg, so the lean that way is shorter than the other (:mod:`surena_sim.joint_flywheel`).
 
     """
 
@@ -69,6 +77,7 @@ class FlywheelLimits:
     angle_rad: tuple[float, float] = (1.5, 1.5)
     torque_shape: str = "box"
     angle_shape: str = "disc"
+    angle_negative_rad: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         for name in ("torque_shape", "angle_shape"):
@@ -78,21 +87,58 @@ class FlywheelLimits:
             raise ValueError(f"torque limits must be two values >= 0, got {self.torque_Nm}")
         if min(self.angle_rad) <= 0 or len(self.angle_rad) != 2:
             raise ValueError(f"angle limits must be two values > 0, got {self.angle_rad}")
+        neg = self.angle_negative_rad
+        if neg is not None and (len(neg) != 2 or min(neg) <= 0):
+            raise ValueError(f"negative-side angle limits must be two values > 0, got {neg}")
+
+    @property
+    def angle_neg_rad(self) -> tuple[float, float]:
+        """``(roll, pitch)`` limits towards the negative sign, in [rad] (``angle_rad`` when symmetric)."""
+        return self.angle_rad if self.angle_negative_rad is None else self.angle_negative_rad
+
+    def toward(self, direction: np.ndarray | None) -> FlywheelLimits:
+        """Return the symmetric limits of the lean a push along ``direction`` (world x, y) asks for.
+
+        A push along +x is caught by a pitch about +y (the upper body leans with the push), a push along +y
+        by a roll about -x. Per axis the limit of that sign is kept for both signs; an axis the push does
+        not drive (a zero component, or no direction) keeps the smaller of its two.
+        """
+        if self.angle_negative_rad is None:
+            return self
+        pos, neg = self.angle_rad, self.angle_neg_rad
+        u = np.zeros(2) if direction is None else np.asarray(direction, dtype=float)[:2]
+        # roll (index 0) answers the y component with the opposite sign, pitch (index 1) the x component
+        lean = (-float(u[1]), float(u[0]))
+        angle = tuple(
+            pos[k] if lean[k] > 0 else neg[k] if lean[k] < 0 else min(pos[k], neg[k]) for k in (0, 1)
+        )
+        return replace(self, angle_rad=(angle[0], angle[1]), angle_negative_rad=None)
 
     # --- one quantity ---------------------------------------------------------------------------------
 
     @staticmethod
-    def _norm(value: np.ndarray, limits: tuple[float, float], shape: str) -> float:
-        """How far ``value`` is into its limit set: <= 1 inside (inf on an axis whose limit is 0)."""
-        v = np.abs(np.asarray(value, dtype=float)[:2])
-        ratio = np.array(
-            [v[k] / limits[k] if limits[k] > 0 else (math.inf if v[k] > 0 else 0.0) for k in (0, 1)]
-        )
+    def _norm(
+        value: np.ndarray,
+        limits: tuple[float, float],
+        shape: str,
+        negative: tuple[float, float] | None = None,
+    ) -> float:
+        """How far ``value`` is into its limit set: <= 1 inside (inf on an axis whose limit is 0).
+
+        ``negative``: the limits of negative components (default ``limits``).
+        """
+        raw = np.asarray(value, dtype=float)[:2]
+        v = np.abs(raw)
+        lim = [negative[k] if negative is not None and raw[k] < 0 else limits[k] for k in (0, 1)]
+        ratio = np.array([v[k] / lim[k] if lim[k] > 0 else (math.inf if v[k] > 0 else 0.0) for k in (0, 1)])
         return float(np.max(ratio)) if shape == "box" else float(math.hypot(ratio[0], ratio[1]))
 
     def angle_ratio(self, angle_rad: np.ndarray) -> float:
-        """``angle_rad`` ([roll, pitch]) over its limit: > 1 means past the limit (box: per axis)."""
-        return self._norm(angle_rad, self.angle_rad, self.angle_shape)
+        """``angle_rad`` ([roll, pitch]) over its limit: > 1 means past the limit (box: per axis).
+
+        Each component is measured against the limit of its own sign.
+        """
+        return self._norm(angle_rad, self.angle_rad, self.angle_shape, self.angle_negative_rad)
 
     def clip_torque(self, torque_Nm: np.ndarray) -> np.ndarray:
         """Return ``torque_Nm`` ([Hdot_x, Hdot_y]) brought inside the torque limit, shape ``(2,)``.
@@ -116,18 +162,32 @@ class FlywheelLimits:
         ellipse, where ``phi`` measures how much of it goes to the y-axis CP: the **x** CP is moved by the
         torque about **y** and the pitch, the y CP by the torque about x and the roll.
         """
+        torque, (positive, _) = self.split_signed(phi_rad)
+        return torque, positive
+
+    def split_signed(
+        self, phi_rad: float
+    ) -> tuple[tuple[float, float], tuple[tuple[float, float], tuple[float, float]]]:
+        """:meth:`split` with both signs: ``(torque (x, y), (angle towards +, angle towards -))``.
+
+        Each angle pair is ``(roll, pitch)`` in [rad], the disc's corner taken on each sign's own limits.
+        """
         c, s = math.cos(phi_rad), math.sin(phi_rad)
         tx, ty = self.torque_Nm
-        ax, ay = self.angle_rad
         torque = (tx, ty) if self.torque_shape == "box" else (tx * s, ty * c)
-        angle = (ax, ay) if self.angle_shape == "box" else (ax * s, ay * c)
-        return torque, angle
+        out = []
+        for ax, ay in (self.angle_rad, self.angle_neg_rad):
+            out.append((ax, ay) if self.angle_shape == "box" else (ax * s, ay * c))
+        return torque, (out[0], out[1])
 
     def to_dict(self) -> dict[str, object]:
         """Plain-JSON dict (for ``stress.json`` and ``surena-sim model``)."""
-        return {
+        out: dict[str, object] = {
             "torque_Nm": list(self.torque_Nm),
             "angle_rad": list(self.angle_rad),
             "torque_shape": self.torque_shape,
             "angle_shape": self.angle_shape,
         }
+        if self.angle_negative_rad is not None:
+            out["angle_negative_rad"] = list(self.angle_negative_rad)
+        return out

@@ -5,9 +5,9 @@ the whole-body layer lets the lifted leg turn with the pelvis (it is part of the
 a sideways push towards the lifted leg turns it towards the stance leg. These rows keep the two apart.
 
 Each leg's collision geometry is approximated by capsules (a segment and a radius) in its bodies' frames
-(:func:`leg_capsules`, from the MuJoCo model: capsules and cylinders as they are, a box as two capsules on
-its two long edges (radius its smallest half-size), a sphere as a point, any other shape (a mesh) by its
-bounding box as a box). Every tick :class:`LegClearance` takes the ``rows`` closest pairs (lifted capsule,
+(:func:`leg_capsules`, from the MuJoCo model: capsules and cylinders as they are, a box as capsules side by
+side that contain it (:func:`_box_cover`), a sphere as a point, any other shape (a mesh) by its bounding box
+as a box). Every tick :class:`LegClearance` takes the ``rows`` closest pairs (lifted capsule,
 stance capsule), with ``d`` the distance between the surfaces and ``n`` the unit vector between the closest
 points, and bounds ``d + d' T + d'' T^2 / 2 >= d_min`` with
 ``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``;
@@ -17,6 +17,7 @@ violated row is a bounded push apart, not an infeasible problem.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import mujoco
@@ -82,23 +83,40 @@ def leg_capsules(model: mujoco.MjModel, leg_root_body: str, skip_depth: int = 2)
         elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
             half, radius, axis = 0.0, float(size[0]), np.zeros(3)
         else:
-            # a box, or any other shape by its bounding box in the geom frame (a mesh, an ellipsoid): two
-            # capsules along the longest axis on the two long edges, radius the smallest half-size; they
-            # cover the box's outline, which another leg's convex geometry reaches first
+            # a box, or any other shape by its bounding box in the geom frame (a mesh, an ellipsoid):
+            # capsules along the longest axis, the box's full length, side by side across its middle
+            # axis; see _box_cover (they contain the box)
             if kind != mujoco.mjtGeom.mjGEOM_BOX:
                 pos = pos + rot @ model.geom_aabb[g, :3]
                 size = model.geom_aabb[g, 3:]
-            order = np.argsort(size)[::-1]
-            radius = float(size[order[2]])
-            half = max(float(size[order[0]]) - radius, 0.0)
-            axis = rot[:, order[0]]
-            offset = max(float(size[order[1]]) - radius, 0.0) * rot[:, order[1]]
             name = model.body(body).name
-            for side in (offset, -offset):
-                out.append(Capsule(name, pos + side - half * axis, pos + side + half * axis, radius))
+            out += [Capsule(name, pos + rot @ p0, pos + rot @ p1, r) for p0, p1, r in _box_cover(size)]
             continue
         out.append(Capsule(model.body(body).name, pos - half * axis, pos + half * axis, radius))
     return tuple(out)
+
+
+def _box_cover(half_sizes: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """Capsules ``(p0, p1, radius)`` in the box's frame whose union contains the box of ``half_sizes``.
+
+    With half-sizes ``a >= b >= c`` (along the box's own axes, in [m]): segments along the ``a`` axis over
+    the full length ``[-a, a]``, ``n = ceil((b - c) / c) + 1`` of them (2 for a cube) spaced evenly across
+    ``[-(b - c), b - c]`` on the ``b`` axis, radius ``c sqrt(2)``. A point of the box is within ``c`` of the
+    nearest segment along ``b`` (spacing ``<= 2 c``, the outer ones ``c`` inside the faces) and within ``c``
+    along ``c``: within ``c sqrt(2)`` of a segment. Two capsules on the long edges with radius ``c`` (the
+    former cover) left the middle of a sole's faces and its corners out: a lifted sole's toe reached the
+    stance ankle with 7 mm of capsule distance left.
+    """
+    size = np.asarray(half_sizes, dtype=float)
+    order = np.argsort(size)[::-1]
+    a, b, c = (float(size[k]) for k in order)
+    c = max(c, 1e-6)
+    axis, across = np.eye(3)[order[0]], np.eye(3)[order[1]]
+    span = max(b - c, 0.0)
+    n = max(2, math.ceil(span / c - 1e-9) + 1) if span > 0 else 1
+    offsets = np.linspace(-span, span, n) if n > 1 else np.zeros(1)
+    radius = c * math.sqrt(2.0)
+    return [(o * across - a * axis, o * across + a * axis, radius) for o in offsets]
 
 
 def closest_points(

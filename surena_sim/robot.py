@@ -25,7 +25,8 @@ world x and y axes, in the standing keyframe**: the axes about which the reduced
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+import logging
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -34,9 +35,12 @@ import numpy as np
 
 from surena_sim.errors import ModelError
 from surena_sim.flywheel import FlywheelLimits
+from surena_sim.joint_flywheel import measure_joint_flywheel
 from surena_sim.robots import surena3 as _surena3
 from surena_sim.robots.description import SIDES, RobotDescription
 from surena_sim.state import GRAVITY_MPS2, RobotParams
+
+_LOG = logging.getLogger(__name__)
 
 _S3 = _surena3.describe()
 
@@ -451,6 +455,7 @@ def robot_params(
     model_or_scene: object | None = None,
     torque_limit_Nm: float | None = None,
     robot: RobotDescription | None = None,
+    flywheel: str = "joints",
 ) -> RobotParams:
     """Reduced-model parameters measured from a robot model or a :class:`~surena_sim.scene.Scene`.
 
@@ -462,10 +467,19 @@ def robot_params(
         torque_limit_Nm: cap on the flywheel torque, in [N m] (``None``: the robot's cap, the paper's 190
             for surena3; a robot without a cap: its hip motors' limits).
         robot: the description (default: the scene's, else surena3).
+        flywheel: ``"joints"`` (default): the flywheel's inertia and angle limits are the equivalent
+            flywheel of the stance legs and the waist
+            (:func:`surena_sim.joint_flywheel.measure_joint_flywheel`, at the scene's initial state, else
+            the standing keyframe on both feet); ``"composite"``: the
+            inertia is the trunk and arms' about the whole-body CoM and the angle limits the hip and waist
+            ranges (:func:`flywheel_limits`). The torque limits are :func:`flywheel_limits`' in both.
 
     Returns:
-        RobotParams with mass, CoM height, flywheel inertia = trunk + arms about the whole-body CoM (world x,
-        y), foot size, gravity, and the flywheel limits (:func:`flywheel_limits`) from the model.
+        RobotParams with mass, CoM height, flywheel inertia (world x, y), foot size, gravity, and the
+        flywheel limits from the model.
+
+    Raises:
+        ValueError: ``flywheel`` is not one of ``"joints"``, ``"composite"``.
 
     """
     scene = model_or_scene if hasattr(model_or_scene, "robot_model") else None
@@ -490,7 +504,9 @@ def robot_params(
     stance = scene.stance_sides if scene is not None else SIDES
     cap = robot.flywheel_torque_cap_Nm if torque_limit_Nm is None else torque_limit_Nm
     limits = flywheel_limits(getattr(scene, "robot_model", model), stance, torque_cap_Nm=cap, robot=robot)
-    return RobotParams(
+    if flywheel not in ("joints", "composite"):
+        raise ValueError(f"flywheel must be 'joints' or 'composite', got {flywheel!r}")
+    params = RobotParams(
         mass_kg=facts.mass_kg,
         com_height_m=com_height,
         flywheel_inertia_kgm2=(float(total[0]), float(total[1])),
@@ -501,6 +517,39 @@ def robot_params(
         flywheel_angle_limit_rad=float(robot.flywheel_angle_cap_rad),
         flywheel_limits=limits,
     )
+    if flywheel == "composite":
+        return params
+    if scene is not None:
+        return with_joint_flywheel(params, scene.model, scene.initial_qpos, scene.stance_sides, robot)
+    return with_joint_flywheel(params, model, stand_data(model, robot).qpos, SIDES, robot)
+
+
+def with_joint_flywheel(
+    params: RobotParams,
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    stance_sides: tuple[str, ...],
+    robot: RobotDescription,
+) -> RobotParams:
+    """Return ``params`` with the flywheel the joints make at ``qpos`` on ``stance_sides``.
+
+    The inertia and the two signs' angle limits become those of
+    :func:`surena_sim.joint_flywheel.measure_joint_flywheel` (the torque limits stay); when the legs and the
+    waist cannot turn the torso about both axes there (a joint already at its range), ``params`` are
+    returned unchanged and a warning is logged.
+    """
+    measured = measure_joint_flywheel(model, qpos, robot, stance_sides)
+    if measured is None:
+        _LOG.warning(
+            "%s: the legs and the waist cannot turn the torso about both axes in this stance; the flywheel "
+            "is the trunk and arms' composite inertia",
+            robot.name,
+        )
+        return params
+    limits = replace(
+        params.flywheel, angle_rad=measured.angle_rad, angle_negative_rad=measured.angle_negative_rad
+    )
+    return replace(params, flywheel_inertia_kgm2=measured.inertia_kgm2, flywheel_limits=limits)
 
 
 def parameter_table(
@@ -536,6 +585,7 @@ def parameter_table(
             f"x / y about the whole-body CoM, world axes, `{robot.stand_key}`; "
             f"both arms, {ine.arms_mass_kg:.1f} kg",
         ),
+        *_joint_flywheel_rows(model, robot),
         ("timestep", f"{facts.timestep_s * 1e3:g} ms", f"integrator {_integrator_name(model)}"),
         (
             "contact",
@@ -560,6 +610,22 @@ def parameter_table(
             )
         )
     return rows
+
+
+def _joint_flywheel_rows(model: mujoco.MjModel, robot: RobotDescription) -> list[tuple[str, str, str]]:
+    """Return the ``model`` rows of the legs-and-waist flywheel on both feet (none if it has none)."""
+    measured = measure_joint_flywheel(model, stand_data(model, robot).qpos, robot, SIDES)
+    if measured is None:
+        return []
+    (ix, iy), (ax, ay), (nx, ny) = measured.inertia_kgm2, measured.angle_rad, measured.angle_negative_rad
+    return [
+        (
+            "flywheel (joints)",
+            f"{ix:.2f} / {iy:.2f} kg m^2 over +{ax:.2f} -{nx:.2f} / +{ay:.2f} -{ny:.2f} rad",
+            f"x / y: the legs and the waist turning the torso, CoM held, both feet, `{robot.stand_key}` "
+            "(`robot.flywheel`; on one foot it is measured in the scene)",
+        )
+    ]
 
 
 def _integrator_name(model: mujoco.MjModel) -> str:

@@ -60,6 +60,10 @@ class RobotSpec:
         scale_push: multiply every push force by the robot's mass over ``surena3``'s (98 kg), so that a
             scenario written for ``surena3`` gives the same impulse per kg; ``push_scale`` holds the factor.
         push_scale: the factor applied to the pushes (1 unless ``scale_push``).
+        flywheel: how the reduced model's flywheel is measured from the robot: ``"joints"`` (default: the
+            inertia and lean the stance legs and the waist give, :mod:`surena_sim.joint_flywheel`) or
+            ``"composite"`` (the trunk and arms' inertia about the whole-body CoM, the paper's Table I
+            quantity, over the hip and waist ranges).
 
     """
 
@@ -71,6 +75,7 @@ class RobotSpec:
     keyframe: str | None = None
     scale_push: bool = False
     push_scale: float = 1.0
+    flywheel: str = "joints"
 
     @property
     def ref(self) -> str:
@@ -452,7 +457,8 @@ _TOP_KEYS = (
     "mismatch",
     "robot",
 )
-_ROBOT_KEYS = ("name", "path", *ROBOT_ROLE_KEYS, "scale_push")
+FLYWHEEL_MODELS = ("joints", "composite")
+_ROBOT_KEYS = ("name", "path", *ROBOT_ROLE_KEYS, "scale_push", "flywheel")
 _ESTIMATOR_KEYS = ("name", "adapt_model", "centroidal", "push_lowpass", "adapt_time_constant")
 _SENSOR_KEYS = ("gyro_noise", "gyro_bias", "accel_noise", "encoder_resolution", "force_noise", "torque_noise")
 _MISMATCH_KEYS = ("mass_scale", "inertia_scale", "com_offset", "friction")
@@ -689,7 +695,8 @@ def _robot_section(chk: _Checker, raw: Any, source: Path | None) -> tuple[RobotS
         path = str(candidate)
     roles = {k: chk.string(r[k], f"robot.{k}") for k in ROBOT_ROLE_KEYS if k in r}
     scale_push = chk.boolean(r.get("scale_push", False), "robot.scale_push")
-    spec = RobotSpec(name=name, path=path, scale_push=scale_push, **roles)
+    flywheel = chk.string(r.get("flywheel", RobotSpec.flywheel), "robot.flywheel", choices=FLYWHEEL_MODELS)
+    spec = RobotSpec(name=name, path=path, scale_push=scale_push, flywheel=flywheel, **roles)
     key = "robot.path" if path is not None else "robot.name"
     try:
         bodies = robot_body_names(spec.ref, spec.overrides)
@@ -762,6 +769,8 @@ def _robot_to_dict(robot: RobotSpec) -> dict[str, Any]:
     # the pushes are written as applied (already scaled): scale_push is not written again
     out: dict[str, Any] = {"path": robot.path} if robot.path is not None else {"name": robot.name}
     out.update(dict(robot.overrides))
+    if robot.flywheel != RobotSpec.flywheel:
+        out["flywheel"] = robot.flywheel
     return out
 
 

@@ -188,3 +188,28 @@ def test_flywheel_limits_from_the_joint_ranges():
     assert raw.angle_rad[0] == pytest.approx(1.6, abs=1e-6)
     assert raw.angle_rad[1] == pytest.approx(1.6 - 0.461847589 + 0.8, abs=1e-6)
     assert raw.torque_Nm == (250.0, 300.0)
+
+
+def test_two_sided_angle_limits_take_the_lean_the_push_asks_for():
+    """A push along +y is caught by a roll about -x, along +x by a pitch about +y (the body leans with it)."""
+    two = FlywheelLimits(angle_rad=(1.4, 1.5), angle_negative_rad=(1.1, 0.9))
+    assert two.toward(np.array([0.0, 1.0])).angle_rad == (1.1, 0.9)  # roll -; pitch not driven: the smaller
+    assert two.toward(np.array([0.0, -1.0])).angle_rad == (1.4, 0.9)
+    assert two.toward(np.array([1.0, 0.0])).angle_rad == (1.1, 1.5)
+    assert two.toward(np.array([-1.0, 1.0])).angle_rad == (1.1, 0.9)
+    assert two.toward(None).angle_rad == (1.1, 0.9) and two.toward(None).angle_negative_rad is None
+    # each component against its own sign's limit
+    assert two.angle_ratio(np.array([-1.2, 0.0])) > 1.0 > two.angle_ratio(np.array([1.2, 0.0]))
+    robot = RobotParams(
+        mass_kg=98.0, com_height_m=0.75, flywheel_inertia_kgm2=(11.0, 11.0), flywheel_limits=two
+    )
+    for angle, roll, pitch in ((90.0, 1.1, 0.9), (270.0, 1.4, 0.9), (0.0, 1.1, 1.5), (180.0, 1.1, 0.9)):
+        one = replace(robot, flywheel_limits=FlywheelLimits(angle_rad=(roll, pitch)))
+        assert capturability_bound(robot, ROCK, angle, 0.05).max_force_N == pytest.approx(
+            capturability_bound(one, ROCK, angle, 0.05).max_force_N, rel=1e-12
+        )
+    # on the point contact along y the bound is the closed form with that side's roll
+    w = robot.omega_radps
+    for angle, roll in ((90.0, 1.1), (270.0, 1.4)):
+        d = flywheel_cp_margin(190.0, roll, 11.0, 98.0, 9.81, w)
+        assert capturability_bound(robot, ROCK, angle, 0.05).total_margin_m == pytest.approx(d, rel=1e-6)

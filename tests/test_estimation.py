@@ -298,16 +298,16 @@ def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
 
 
 def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips() -> None:
-    """620 N forward on the rock (hip strategy; the sole slips over the rock; 400 N made it slip before the
-    lifted leg turned with the pelvis, and slips < 1 mm now): with ideal
+    """636 N at -45 deg on the rock (hip strategy; the sole slips 6 mm over the rock; 620 N forward did before
+    the flywheel was measured from the joints, and slips < 2 mm now): with ideal
     sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM velocity) of the simulator's truth over the
     push and the second after it. Measuring the slipping sole point's velocity as zero gave 7 mm / 83 mm/s."""
     result = run(
         "paper-rock",
-        overrides=["push.0.force=[620.0, 0.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
+        overrides=["push.0.force=[450.0, -450.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
         write_outputs=False,
     )
     s = result.summary
     err = s["max_state_estimate_error"]
-    assert s["foot_slip_m"] > 0.002  # the sole did slip over the rock
+    assert s["foot_slip_m"] > 0.004  # the sole did slip over the rock
     assert err["com_m"] < 0.002 and err["com_velocity_mps"] < 0.02, err

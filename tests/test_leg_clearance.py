@@ -3,6 +3,8 @@ the distance along a Pinocchio-integrated motion, and the capsules against MuJoC
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -46,18 +48,35 @@ def _capsules(mj):
 
 
 def test_capsules_cover_the_leg_geoms(models) -> None:
-    """Thigh, shank, ankle and foot of each leg (the hip links are left out), a box as two edge capsules."""
+    """Thigh, shank, ankle and foot of each leg (no hip links); the sole box lies inside its capsules."""
     mj, _ = models
     caps = _capsules(mj)
     names = [c.frame for c in caps["left"]]
-    assert names == ["left_thigh", "left_shank", "left_ankle_link", "left_foot", "left_foot"]
+    assert names[:3] == ["left_thigh", "left_shank", "left_ankle_link"]
     sole = [c for c in caps["left"] if c.frame == "left_foot"]
-    half = mj.geom_size[mj.geom("left_sole_geom").id]
-    assert all(c.radius_m == pytest.approx(half[2]) for c in sole)
-    # the two edge segments span the sole's length less the radius, on its two long edges
-    ends = np.array([[c.p0_in_body, c.p1_in_body] for c in sole])
-    assert np.ptp(ends[:, :, 0]) == pytest.approx(2 * (half[0] - half[2]))
-    assert np.ptp(ends[:, :, 1]) == pytest.approx(2 * (half[1] - half[2]))
+    assert len(names) == 3 + len(sole) and len(sole) >= 2
+    geom = mj.geom("left_sole_geom")
+    half, centre = mj.geom_size[geom.id], mj.geom_pos[geom.id]
+    # every point of the box (corners, edges, faces, inside) lies within some capsule
+    rng = np.random.default_rng(3)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    unit = np.vstack(
+        [corners, rng.uniform(-1, 1, (400, 3)), np.clip(rng.uniform(-1.5, 1.5, (400, 3)), -1, 1)]
+    )
+    points = centre + unit * half  # the geom is not rotated in its body (checked)
+    assert np.allclose(mj.geom_quat[geom.id], [1, 0, 0, 0])
+    p0 = np.array([c.p0_in_body for c in sole])
+    p1 = np.array([c.p1_in_body for c in sole])
+    radius = np.array([c.radius_m for c in sole])
+    for p in points:
+        d = p1 - p0
+        t = np.clip(np.einsum("ij,ij->i", p - p0, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+        gap = np.linalg.norm(p - (p0 + t[:, None] * d), axis=1) - radius
+        assert gap.min() <= 1e-12, p
+    # and the cover stays close to the box: no capsule reaches farther than (sqrt 2 - 1) c past its faces
+    reach = np.max(np.abs(np.vstack([p0, p1]) - centre), axis=0) + radius.max()
+    assert np.all(reach <= half + radius.max() + 1e-12)
+    assert radius.max() == pytest.approx(math.sqrt(2.0) * half.min())
 
 
 def _distance(lc: LegClearance, model, data, q) -> float:
@@ -138,7 +157,9 @@ def test_capsule_distance_tracks_mujoco(models) -> None:
         mine = _distance(lc, model, data, rb.mj_to_pin_q(md.qpos.copy()))
         diffs.append(mine - true)
     diffs = np.array(diffs)
-    assert np.all(np.abs(diffs) < 0.06)
+    # the capsules contain the geoms: their distance is never above MuJoCo's, and stays within a few cm
+    assert np.all(diffs <= 1e-6)
+    assert np.all(diffs > -0.06)
 
 
 def test_the_legs_collide_in_the_model(models) -> None:

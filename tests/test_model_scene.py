@@ -130,4 +130,5 @@ def test_scene_ids_are_consistent():
     assert params.com_height_m == pytest.approx(data.subtree_com[1][2] - scene.support_height_m)
     assert params.com_height_m == pytest.approx(0.76, abs=0.02)
     assert params.mass_kg == pytest.approx(rb.robot_params().mass_kg)
-    assert params.flywheel_inertia_kgm2 == pytest.approx(rb.robot_params().flywheel_inertia_kgm2, rel=0.1)
+    composite = rb.robot_params(scene, flywheel="composite").flywheel_inertia_kgm2
+    assert composite == pytest.approx(rb.robot_params(flywheel="composite").flywheel_inertia_kgm2, rel=0.1)

@@ -200,7 +200,7 @@ def test_parameter_table_lists_every_joint_with_its_limit(model):
 
 
 def test_robot_params_from_model(model):
-    p = rb.robot_params(model)
+    p = rb.robot_params(model, flywheel="composite")
     ine = rb.upper_body_inertia(model)
     assert p.mass_kg == pytest.approx(98.0, rel=0.01)
     assert p.flywheel_inertia_kgm2 == pytest.approx(tuple(ine.total_kgm2[:2]))

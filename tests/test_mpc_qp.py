@@ -167,3 +167,25 @@ def test_beyond_capturability_uses_slack_and_still_solves():
     plan = axis.qp.unscale(res.z, x0)
     assert max(np.max(np.abs(plan.terminal_slack)), plan.angle_slack_rad) > 1e-3
     assert np.all(np.abs(plan.states[:, 3]) <= 190.0 + 1e-3)  # the physical bounds stay hard
+
+
+def test_two_sided_angle_limits_bound_each_side_on_its_own():
+    """``angle_rad = (below, above)``: a CP error driving the flywheel up meets ``above``, not ``below``."""
+    ctl = CpMpcController({}, ROBOT)
+    axis = ctl.axes[1]
+    results = {}
+    for sign in (1.0, -1.0):
+        x0 = np.array([0.0, sign * 0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+        d = axis.qp.build(x0, 0.0, (-0.075, 0.075), angle_rad=(0.1, 0.3) if sign > 0 else (0.3, 0.1))
+        res = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in).solve(d)
+        plan = axis.qp.unscale(res.z, x0)
+        theta = plan.states[:, 6]
+        assert plan.angle_slack_rad < 1e-6
+        # bounded at every other knot (flywheel_angle_stride): between them within the 0.02 rad margin
+        assert np.all(theta <= (0.3 if sign > 0 else 0.1) + 0.02)
+        assert np.all(theta >= -(0.1 if sign > 0 else 0.3) - 0.02)
+        results[sign] = theta
+    # the two mirrored problems are the same problem: mirrored plans
+    np.testing.assert_allclose(results[1.0], -results[-1.0], atol=1e-4)
+    # and the plan used more than the short side's limit on the pushed side
+    assert results[1.0].max() > 0.1 + 1e-3

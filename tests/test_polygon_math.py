@@ -55,7 +55,8 @@ def test_hull_contains_its_points_and_is_convex(points):
     hull = convex_hull(pts)
     poly = SupportPolygon(hull)
     for p in pts:
-        assert poly.distance_outside(p) <= 1e-7
+        # extents below _DEGENERATE_M (1 um) collapse to a segment or a point by design
+        assert poly.distance_outside(p) <= 1e-6
     if len(hull) >= 3:
         edges = np.roll(hull, -1, axis=0) - hull
         cross = (

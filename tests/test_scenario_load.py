@@ -164,6 +164,7 @@ BAD_OVERRIDES = [
     (["controller.params=3"], r"controller\.params: must be a table"),
     (["terrain=3"], r"terrain: must be a table"),
     (["sim.allow_short=1"], r"sim\.allow_short: must be true or false"),
+    (['robot.flywheel="rigid"'], r"robot\.flywheel: .*rigid.*joints, composite"),
     # malformed --set
     (["duration"], r"--set duration: expected KEY=VALUE"),
     (["=3"], r"--set =3: KEY must be a dotted path"),

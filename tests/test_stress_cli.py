@@ -54,8 +54,12 @@ def test_outputs_have_the_contract_columns_and_bound(tmp_path) -> None:
     r = data["bound"]["robot"]
     w = math.sqrt(r["gravity_mps2"] / r["com_height_m"])
     for d in data["directions"]:
-        inertia = r["flywheel_inertia_kgm2"][1 if d["angle_deg"] == 0.0 else 0]
-        t1 = math.sqrt(r["flywheel_angle_limit_rad"] * inertia / r["torque_limit_Nm"])
+        k = 1 if d["angle_deg"] == 0.0 else 0  # the x CP is turned by the pitch, the y CP by the roll
+        inertia = r["flywheel_inertia_kgm2"][k]
+        # a push along +x is caught by a pitch about +y, along +y by a roll about -x: that sign's limit
+        limits = r["flywheel_limits"]
+        angle = limits["angle_rad"][k] if k == 1 else limits.get("angle_negative_rad", limits["angle_rad"])[k]
+        t1 = math.sqrt(angle * inertia / r["torque_limit_Nm"])
         d_fw = r["torque_limit_Nm"] / (r["mass_kg"] * r["gravity_mps2"]) * (1 - math.exp(-w * t1)) ** 2
         expected = r["mass_kg"] * w**2 * d_fw / (1 - math.exp(-w * 0.05))
         assert d["bound_force_N"] == pytest.approx(expected, rel=1e-6)

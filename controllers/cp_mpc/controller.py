@@ -280,7 +280,9 @@ class CpMpcParams:
         if self.torque_limit is not None:
             lim = replace(lim, torque_Nm=(self.torque_limit, self.torque_limit))
         if self.flywheel_angle_limit is not None:
-            lim = replace(lim, angle_rad=(self.flywheel_angle_limit, self.flywheel_angle_limit))
+            lim = replace(
+                lim, angle_rad=(self.flywheel_angle_limit, self.flywheel_angle_limit), angle_negative_rad=None
+            )
         if self.torque_limit_shape is not None:
             lim = replace(lim, torque_shape=self.torque_limit_shape)
         if self.angle_limit_shape is not None:
@@ -365,7 +367,7 @@ class CpMpcController(BalanceController):
             )
             limits = AxisLimits(
                 torque_Nm=self._axis_torque[i],
-                angle_rad=max(self._axis_angle[i] - p.flywheel_angle_margin, 1e-3),
+                angle_rad=max(max(self._axis_angle[i]) - p.flywheel_angle_margin, 1e-3),
             )
             qp = AxisQp(
                 prediction,
@@ -383,16 +385,18 @@ class CpMpcController(BalanceController):
 
     def _axis_limits(
         self, direction: np.ndarray | None, support: SupportPolygon | None = None
-    ) -> tuple[tuple[float, float], tuple[float, float]]:
+    ) -> tuple[tuple[float, float], tuple[tuple[float, float], tuple[float, float]]]:
         """Per CP axis ``(x, y)``: torque and angle limits, the disc-shaped ones split for ``direction``.
 
         The x CP is moved by the torque about y and the pitch, the y CP by the torque about x and the roll.
+        Each axis's angle limit is ``(below, above)``: the magnitudes its angle state may reach under and
+        over zero (the x axis's state is the pitch, the y axis's minus the roll), from the two signs' limits.
         """
         phi = 0.25 * math.pi  # before any push: the diagonal
         if direction is not None and support is not None:
             phi = self._best_split(direction, support)
-        (tau_x, tau_y), (roll, pitch) = self.limits.split(phi)
-        return (tau_y, tau_x), (pitch, roll)
+        (tau_x, tau_y), (positive, negative) = self.limits.split_signed(phi)
+        return (tau_y, tau_x), ((negative[1], positive[1]), (positive[0], negative[0]))
 
     def _best_split(self, direction: np.ndarray, support: SupportPolygon) -> float:
         """Return the bound's best split for a push along ``direction`` (cached per 1 deg and shape)."""
@@ -492,7 +496,10 @@ class CpMpcController(BalanceController):
                 float(ref[i]),
                 (float(lo[i]), float(hi[i])),
                 torque_Nm=self._axis_torque[i],
-                angle_rad=max(self._axis_angle[i] - margin, 1e-3),
+                angle_rad=(
+                    max(self._axis_angle[i][0] - margin, 1e-3),
+                    max(self._axis_angle[i][1] - margin, 1e-3),
+                ),
             )
             if self.record_qps:
                 self.recorded_qps.append((i, data))

@@ -310,14 +310,14 @@ class AxisQp:
         xi_ref: float,
         cop_bounds: tuple[float, float],
         torque_Nm: float | None = None,
-        angle_rad: float | None = None,
+        angle_rad: float | tuple[float, float] | None = None,
     ) -> QpData:
         """Return the scaled QP for the initial state ``x0``.
 
         ``x0`` has shape ``(n_states,)`` (SI); ``xi_ref`` is the CP reference [m] and ``cop_bounds`` the CoP
         bounds ``(lo, hi)`` [m] of this axis; ``torque_Nm`` [N m] and ``angle_rad`` [rad] replace the
         constructor's limits for this solve (a split of a disc-shaped limit; the scaling keeps the
-        constructor's).
+        constructor's); ``angle_rad`` may be ``(below, above)``: ``-below <= theta <= above``.
         """
         g = self._g_lin.copy()
         g[: self.n_u] += self._g_x @ x0 - self._g_r * xi_ref
@@ -334,11 +334,18 @@ class AxisQp:
             fth = self._phi_theta @ x0
             # never ask for less than the current angle (an angle inside the margin would force slack on
             # every knot and stall the return): the bound is relaxed to |theta_0| until the angle is back
-            alim = self.limits.angle_rad if angle_rad is None else float(angle_rad)
-            amax = max(alim, abs(float(x0[THETA])) + 1e-3)
+            if angle_rad is None:
+                below = above = self.limits.angle_rad
+            elif isinstance(angle_rad, tuple):
+                below, above = float(angle_rad[0]), float(angle_rad[1])
+            else:
+                below = above = float(angle_rad)
+            theta0 = float(x0[THETA])
+            above = max(above, theta0 + 1e-3)
+            below = max(below, -theta0 + 1e-3)
             nk = len(fth)
-            l_si = np.concatenate([np.full(nk, -INF), -amax - fth])
-            u_si = np.concatenate([amax - fth, np.full(nk, INF)])
+            l_si = np.concatenate([np.full(nk, -INF), -below - fth])
+            u_si = np.concatenate([above - fth, np.full(nk, INF)])
             finite_l, finite_u = np.abs(l_si) < INF, np.abs(u_si) < INF
             l = np.where(finite_l, l_si / self._c_norm, -INF)  # noqa: E741
             u = np.where(finite_u, u_si / self._c_norm, INF)

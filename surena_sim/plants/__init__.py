@@ -50,7 +50,10 @@ def plant_available(name: str) -> str | None:
 def robot_params_for(scenario: Scenario) -> RobotParams:
     """Reduced-model parameters of the robot a scenario runs.
 
-    Measured from the scenario's robot (``[robot]``, default ``surena3``; ``surena_sim.robot.robot_params``).
+    Measured from the scenario's robot (``[robot]``, default ``surena3``; ``surena_sim.robot.robot_params``)
+    in its standing keyframe; with ``robot.flywheel = "joints"`` (the default) the flywheel's inertia and
+    angle limits are those the joints make in the scenario's stance (terrain and support: the initial state
+    the plants start from; ``surena_sim.robot.with_joint_flywheel``).
     Only the ``lipm`` plant may fall
     back to the paper's Table I values when the model cannot be loaded; that is logged as a warning. On the
     ``mujoco`` plant these are what the controllers believe: ``[mismatch]`` applied (the lipm plant
@@ -63,7 +66,20 @@ def robot_params_for(scenario: Scenario) -> RobotParams:
     try:
         robot = _import("surena_sim.robot", "the robot model")
         selection = _import("surena_sim.robots.selection", "the robot registry")
-        params = robot.robot_params(robot=selection.robot_for(scenario))
+        scene_module = _import("surena_sim.scene", "the scene builder")
+        description = selection.robot_for(scenario)
+        params = robot.robot_params(robot=description, flywheel="composite")
+        if scenario.robot.flywheel == "joints":
+            scene = scene_module.build_scene(
+                scenario.terrain.kind,
+                scenario.stance.support,
+                scenario.terrain.friction,
+                scenario.sim.timestep,
+                robot=description,
+            )
+            params = robot.with_joint_flywheel(
+                params, scene.model, scene.initial_qpos, scene.stance_sides, description
+            )
         if scenario.sim.plant == "mujoco" and not scenario.mismatch.is_identity:
             from surena_sim.estimation.mismatch import mismatched_robot_params
 

@@ -186,7 +186,9 @@ class MujocoPlant:
         )
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
-        self.true_robot: RobotParams = rb.robot_params(self.scene, robot=self.robot_description)
+        self.true_robot: RobotParams = rb.robot_params(
+            self.scene, robot=self.robot_description, flywheel=scenario.robot.flywheel
+        )
         #: the reduced-model parameters the controllers believe (``[mismatch]`` applied)
         self.robot: RobotParams = mismatched_robot_params(self.true_robot, scenario.mismatch)
         base_pin = rb.pinocchio_model(robot=self.robot_description)

@@ -27,7 +27,9 @@ independent boxes and the set of CMP averages reachable is the Minkowski sum
 centre) and the flywheel box. A push along the unit vector ``u`` is recoverable iff ``s u`` lies in
 ``K(phi)`` for some split: the margin along ``u`` is the largest *ray distance* from the centre to the
 boundary of ``K(phi)`` over ``phi`` (sampled every ``90 / SPLIT_SAMPLES`` deg, then refined). With both
-limits boxes there is one split and this is the exact box of the earlier bound. For an axis-aligned direction
+limits boxes there is one split and this is the exact box of the earlier bound. Angle limits of two signs
+(one foot: the lean towards the lifted leg is the shorter) are taken for the lean the push asks for
+(:meth:`FlywheelLimits.toward`). For an axis-aligned direction
 and a polygon symmetric about its centre it is exactly the 1-D ``d + d_fw`` (the whole disc to that axis).
 The bound is ideal (instant CoP motion, bang-bang torque from the push's start, known push): no controller
 with these limits can exceed it.
@@ -174,7 +176,8 @@ def best_split(
     """Find the split of the disc-shaped flywheel budgets that lets the CMP go farthest along ``direction``.
 
     Args:
-        limits: the flywheel limits (with both limits boxes there is nothing to split: ``phi = 0``).
+        limits: the flywheel limits (with both limits boxes there is nothing to split: ``phi = 0``); with
+            limits of two signs, those of the lean ``direction`` asks for (:meth:`FlywheelLimits.toward`).
         support_rel_vertices: the support polygon relative to the CP reference, shape ``(K, 2)`` in [m].
         direction: unit horizontal direction, shape ``(2,)``.
         robot: mass, gravity, LIPM frequency and the flywheel inertia ``(I_x, I_y)``.
@@ -189,6 +192,7 @@ def best_split(
     inertia = (float(robot.flywheel_inertia_kgm2[0]), float(robot.flywheel_inertia_kgm2[1]))
     rel = np.asarray(support_rel_vertices, dtype=float).reshape(-1, 2)
     u = np.asarray(direction, dtype=float)
+    limits = limits.toward(u)
     lo, hi = float(min_split_rad), 0.5 * math.pi - float(min_split_rad)
     if limits.torque_shape == "box" and limits.angle_shape == "box":
         return 0.0, _total_margin(rel, _flywheel_box(limits, 0.0, robot, inertia), u)
@@ -231,11 +235,14 @@ def capturability_bound(
     if torque_limit_Nm is not None:
         lim = replace(lim, torque_Nm=(float(torque_limit_Nm), float(torque_limit_Nm)))
     if angle_limit_rad is not None:
-        lim = replace(lim, angle_rad=(float(angle_limit_rad), float(angle_limit_rad)))
+        lim = replace(
+            lim, angle_rad=(float(angle_limit_rad), float(angle_limit_rad)), angle_negative_rad=None
+        )
     w, m = robot.omega_radps, robot.mass_kg
     inertia = (float(robot.flywheel_inertia_kgm2[0]), float(robot.flywheel_inertia_kgm2[1]))
     a = math.radians(angle_deg)
     u = np.array([math.cos(a), math.sin(a)])
+    lim = lim.toward(u)  # the lean this push asks for: its sign's angle limits
     rel = support.vertices_in_world - support.center_in_world
     d_support = ray_distance(rel, u)
     best_phi, d_total = best_split(lim, rel, u, robot)
