@@ -5,7 +5,8 @@ body turns about its joints, and which joints turn it changes on the way:
 
 1. **legs stage**: the stance legs' hinges (the stance hip above all) turn the pelvis with everything on it
    (trunk, arms, lifted leg), the waist held;
-2. **waist stage**: once the stance hip is at its range, only the waist hinge turns the trunk and arms.
+2. **waist stage**: once the legs stage's first joint to stop (the stance hip, usually) is at its range, the
+   waist hinge turns the trunk and arms, that joint held (the other leg joints still hold the CoM).
 
 Each stage is measured at a configuration (the scene's initial state) by the motion that turns the torso at
 1 rad/s about the world axis while the stance feet stay still (6D) and the CoM does not move horizontally
