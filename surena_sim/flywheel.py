@@ -92,7 +92,7 @@ class FlywheelLimits:
             raise ValueError(f"negative-side angle limits must be two values > 0, got {neg}")
 
     @property
-    def angle_neg_rad(self) -> tuple[float, float]:
+    def angle_toward_negative_rad(self) -> tuple[float, float]:
         """``(roll, pitch)`` limits towards the negative sign, in [rad] (``angle_rad`` when symmetric)."""
         return self.angle_rad if self.angle_negative_rad is None else self.angle_negative_rad
 
@@ -105,7 +105,7 @@ class FlywheelLimits:
         """
         if self.angle_negative_rad is None:
             return self
-        pos, neg = self.angle_rad, self.angle_neg_rad
+        pos, neg = self.angle_rad, self.angle_toward_negative_rad
         u = np.zeros(2) if direction is None else np.asarray(direction, dtype=float)[:2]
         # roll (index 0) answers the y component with the opposite sign, pitch (index 1) the x component
         lean = (-float(u[1]), float(u[0]))
@@ -176,7 +176,7 @@ class FlywheelLimits:
         tx, ty = self.torque_Nm
         torque = (tx, ty) if self.torque_shape == "box" else (tx * s, ty * c)
         out = []
-        for ax, ay in (self.angle_rad, self.angle_neg_rad):
+        for ax, ay in (self.angle_rad, self.angle_toward_negative_rad):
             out.append((ax, ay) if self.angle_shape == "box" else (ax * s, ay * c))
         return torque, (out[0], out[1])
 

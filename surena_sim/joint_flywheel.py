@@ -44,8 +44,6 @@ _LOG = logging.getLogger(__name__)
 AXES = ("roll", "pitch")
 """World x (roll) and world y (pitch), the reduced model's flywheel axes."""
 
-STAGES = ("legs", "waist")
-
 
 @dataclass(frozen=True)
 class FlywheelStage:
@@ -88,28 +86,6 @@ class JointFlywheel:
     angle_negative_rad: tuple[float, float]
     sign: tuple[int, int]
 
-    def to_dict(self) -> dict[str, object]:
-        """Plain-JSON dict (``surena-sim model``, ``stress.json``)."""
-        return {
-            "inertia_kgm2": list(self.inertia_kgm2),
-            "angle_rad": list(self.angle_rad),
-            "angle_negative_rad": list(self.angle_negative_rad),
-            "sign": list(self.sign),
-            "stages": {
-                axis: [
-                    {
-                        "name": s.name,
-                        "sign": s.sign,
-                        "inertia_kgm2": s.inertia_kgm2,
-                        "range_rad": s.range_rad,
-                        "limiting_joint": s.limiting_joint,
-                    }
-                    for s in stages
-                ]
-                for axis, stages in self.stages.items()
-            },
-        }
-
 
 def _dof(model: mujoco.MjModel, joint: str) -> int:
     return int(model.joint(joint).dofadr[0])
@@ -117,7 +93,6 @@ def _dof(model: mujoco.MjModel, joint: str) -> int:
 
 def _stage_motion(
     model: mujoco.MjModel,
-    data: mujoco.MjData,
     free_dofs: list[int],
     constraint: np.ndarray,
     target: np.ndarray,
@@ -202,8 +177,8 @@ def measure_joint_flywheel(
             if legs is not None:
                 chain.append(legs)
             if waist:
-                held = legs.limiting_joint if legs is not None else ""
-                dofs = [_dof(model, waist)] + [d for d in every_leg if not held or d != _dof(model, held)]
+                held = _dof(model, legs.limiting_joint) if legs is not None else None
+                dofs = [_dof(model, waist)] + [d for d in every_leg if d != held]
                 upper = _stage(
                     model, data, qpos, "waist", axis, sign, dofs, constraint, target, root, margin_rad
                 )
@@ -249,7 +224,7 @@ def _stage(
     margin_rad: float,
 ) -> FlywheelStage | None:
     """One stage: the motion over ``dofs``, its momentum per torso rate and its range towards ``sign``."""
-    v = _stage_motion(model, data, dofs, constraint, target)
+    v = _stage_motion(model, dofs, constraint, target)
     if v is None:
         _LOG.debug("joint flywheel: the %s stage cannot turn the torso in %s", name, axis)
         return None

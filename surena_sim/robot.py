@@ -482,6 +482,8 @@ def robot_params(
         ValueError: ``flywheel`` is not one of ``"joints"``, ``"composite"``.
 
     """
+    if flywheel not in ("joints", "composite"):
+        raise ValueError(f"flywheel must be 'joints' or 'composite', got {flywheel!r}")
     scene = model_or_scene if hasattr(model_or_scene, "robot_model") else None
     if robot is None:
         robot = getattr(scene, "robot", None) or _S3
@@ -504,8 +506,6 @@ def robot_params(
     stance = scene.stance_sides if scene is not None else SIDES
     cap = robot.flywheel_torque_cap_Nm if torque_limit_Nm is None else torque_limit_Nm
     limits = flywheel_limits(getattr(scene, "robot_model", model), stance, torque_cap_Nm=cap, robot=robot)
-    if flywheel not in ("joints", "composite"):
-        raise ValueError(f"flywheel must be 'joints' or 'composite', got {flywheel!r}")
     params = RobotParams(
         mass_kg=facts.mass_kg,
         com_height_m=com_height,

@@ -49,7 +49,7 @@ def _legs_motion(scene, axis):
     target = np.zeros(constraint.shape[0])
     target[-3 + AXES.index(axis)] = 1.0
     dofs = [int(m.joint(j).dofadr[0]) for s in scene.stance_sides for j in scene.robot.leg(s).joints]
-    return _stage_motion(m, data, dofs, constraint, target)
+    return _stage_motion(m, dofs, constraint, target)
 
 
 @pytest.mark.parametrize("axis", AXES)
