@@ -107,3 +107,17 @@ def test_a_diagonal_push_splits_the_disc_and_stays_inside_it():
     assert lean.max() <= ROBOT.flywheel.angle_rad[0] and lean.max() > 1.2  # the disc used, not left
     boxed = run("rock", 0.9 * bound.max_force_N * u, {"angle_limit_shape": "box"}, duration=3.0)
     assert not boxed.recovered() and "angle limit" in (boxed.failure or "")
+
+
+def test_after_a_push_near_the_limit_the_cp_comes_back_within_3_s():
+    """0.88 of the bound on the floor: the hip strategy leaves the CP near the edge with the flywheel leaning;
+    the default weights bring the CP back (within 2 cm) 3 s after the push. Table I's CP and torque-rate
+    weights (with the CoP weight as small) return the flywheel first and leave the CP on the edge."""
+    bound = capturability_bound(ROBOT, SUPPORTS["floor"], 0.0, 0.05).max_force_N
+    r = run("floor", (0.88 * bound, 0.0))
+    assert r.recovered()
+    assert np.abs(r.flywheel_angle[:, 1]).max() > 1.0  # the hip strategy was needed
+    assert cp_error_at(r, PUSH_START + 0.05 + 3.0) < 0.02
+    table_i_weights = {"w_cp": [1.0, 1.0], "w_torque_rate": [3.0, 1.0], "w_cop": [1.0, 1.0]}
+    table_i = run("floor", (0.88 * bound, 0.0), table_i_weights)
+    assert cp_error_at(table_i, PUSH_START + 0.05 + 3.0) > 0.05

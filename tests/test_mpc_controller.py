@@ -1,5 +1,7 @@
 """cp_mpc as a controller: parameters, registry, axis pairing, diagnostics, the infeasible case."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from surena_controllers.cp_mpc import CpMpcController
@@ -40,7 +42,8 @@ def test_is_a_balance_controller_with_frozen_params():
     with pytest.raises(AttributeError):
         ctl.params.step = 0.1
     assert ctl.params.step == 0.05 and ctl.params.horizon == 1.5 and ctl.limits.torque_Nm == (190.0, 190.0)
-    assert ctl.params.w_torque_rate == (3.0, 1.0)
+    assert ctl.params.w_torque_rate is None and ctl.params.w_cp == (1e5, 1e5)
+    assert ctl.params.torque_rate_weights(ctl.robot) == pytest.approx((1.0, 0.1))  # Table I's 98 kg
     assert len(ctl.steps_s) == 30 and ctl.steps_s.sum() == pytest.approx(1.5)
 
 
@@ -54,6 +57,7 @@ def test_is_a_balance_controller_with_frozen_params():
         {"push_model": "guess"},
         {"w_cp": [1.0]},
         {"first_step": 0.2},
+        {"terminal_cop_margin": -0.01},
         {"torque_limit": -1.0},
         {"oracle": 1},
     ],
@@ -150,3 +154,14 @@ def test_push_event_direction_is_the_impulse_not_the_decaying_tail():
     t += 2 * event.gap_s
     assert event.update(t, np.array([0.0, -100.0]))  # loud after a long gap: a new event
     assert event.impulse_Ns[0] == 0.0 and event.impulse_Ns[1] < 0.0
+
+
+def test_unset_torque_rate_weights_scale_with_the_robot_mass_and_given_ones_do_not():
+    """The default torque-rate weights are set for Table I's 98 kg: a robot a third as heavy makes torques a
+    third as large, so its weights are 9x (the same torque jerk relative to its weight costs the same)."""
+    light = dataclasses.replace(ROBOT, mass_kg=ROBOT.mass_kg / 3.0)
+    unset = CpMpcController({}, ROBOT).params
+    assert unset.torque_rate_weights(light) == pytest.approx((9.0, 0.9))
+    given = CpMpcController({"w_torque_rate": [2.0, 0.5]}, ROBOT).params
+    assert given.torque_rate_weights(light) == (2.0, 0.5) and given.torque_rate_weights(ROBOT) == (2.0, 0.5)
+    assert CpMpcController({"paper": True}, ROBOT).params.torque_rate_weights(light) == (3.0, 1.0)

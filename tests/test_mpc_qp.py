@@ -189,3 +189,34 @@ def test_two_sided_angle_limits_bound_each_side_on_its_own():
     np.testing.assert_allclose(results[1.0], -results[-1.0], atol=1e-4)
     # and the plan used more than the short side's limit on the pushed side
     assert results[1.0].max() > 0.1 + 1e-3
+
+
+def test_terminal_cop_bounds_end_the_plan_inside_and_leave_the_other_knots_alone():
+    """The last CoP knot (and so, ``xi_N = p_N``, the CP) keeps inside; the earlier knots may use the edge."""
+    ctl = CpMpcController({}, ROBOT)
+    axis = ctl.axes[0]
+    # CP near the front edge after a push, the flywheel already leaning forward: the plan holds the CoP there
+    x0 = np.array([0.09, 0.112, 0.115, 0.0, 0.0, 0.0, 1.2])
+    plans = {}
+    for name, terminal in (("edge", None), ("inside", (-0.095, 0.095))):
+        d = axis.qp.build(x0, 0.0, (-0.115, 0.115), terminal_cop_bounds=terminal)
+        assert d.u_box[axis.qp.n_u - 2] * axis.qp.D[axis.qp.n_u - 2] == pytest.approx(
+            0.115 if terminal is None else 0.095
+        )
+        res = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in).solve(d)
+        assert res.ok
+        plans[name] = axis.qp.unscale(res.z, x0)
+    inside = plans["inside"]
+    assert inside.states[-1, 2] <= 0.095 + 1e-6
+    assert abs(inside.states[-1, 1] - inside.states[-1, 2]) < 1e-3  # the CP ends on the CoP
+    assert inside.states[:-1, 2].max() > 0.095 + 1e-3  # earlier knots still hold the CoP beyond it
+    assert np.max(np.abs(inside.terminal_slack)) < 1e-3
+
+
+def test_terminal_cop_bounds_outside_the_box_are_clipped_into_it():
+    ctl = CpMpcController({}, ROBOT)
+    axis = ctl.axes[1]
+    x0 = np.zeros(7)
+    d = axis.qp.build(x0, 0.0, (0.0, 0.0), terminal_cop_bounds=(0.01, -0.01))  # a point: nothing to keep
+    k = axis.qp.n_u - 2
+    assert d.l_box[k] * axis.qp.D[k] == pytest.approx(0.0) and d.u_box[k] * axis.qp.D[k] == pytest.approx(0.0)

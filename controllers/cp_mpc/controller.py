@@ -16,10 +16,13 @@ Formulations:
   hip-strategy recovery; a fine first step growing geometrically over the horizon (``first_step``); the
   terminal condition asks the plan to end at rest (``"capturable"``, see ``qp.py``); the estimated push
   decays over the horizon with time constant ``push_decay``; an extra re-solve is triggered when the push
-  estimate changes by more than ``push_resolve_threshold``; a small CoP-centring weight ``w_cop`` makes the
-  plan unique (the Table I cost leaves the CoP path almost free). On the lipm plant it recovers 0.05 s
-  point-contact pushes up to ~0.945 of the analytic bound (+x and +y; the paper's terminal equalities with
-  0.05 s steps and the push over one step: ~0.81-0.83).
+  estimate changes by more than ``push_resolve_threshold``; a CoP-centring weight ``w_cop`` makes the plan
+  unique (the Table I cost leaves the CoP path almost free); the plan's last CoP keeps
+  ``terminal_cop_margin`` inside the usable support; the CP and torque-rate weights are this package's, not
+  Table I's (``DEFAULT_W_CP``, ``DEFAULT_W_TORQUE_RATE``). On the lipm plant it recovers 0.05 s pushes up to
+  0.93-0.945 of the analytic bound on the rock (point contact), 0.88-0.90 on the beam and the floor, where
+  the support's 1 cm safety inset costs most of the rest (the paper's terminal equalities with 0.05 s steps
+  and the push over one step: ~0.81-0.83 on the rock).
 - ``paper = true``: the paper's formulation: no flywheel states or angle limits, uniform steps of ``step``
   (0.05 s), terminal equalities ``xi_N = c_N = p_N = xi_ref``, ``Hdot_N = 0`` (softened only by heavily
   weighted slacks, to stay solvable), the push held over the first step only (the paper's ``mu``), no
@@ -83,6 +86,21 @@ SPLIT_HOLD_ANGLE_RATIO = 0.2
 """The split is held while the upper-body tilt exceeds this fraction of its limit."""
 PUSH_EVENT_GAP_S = 0.1
 """A push estimate below ``push_resolve_threshold`` for this long ends a push event, in [s]."""
+PAPER_W_CP = (1.0, 1.0)
+PAPER_W_TORQUE_RATE = (3.0, 1.0)
+"""Table I's CP and torque-rate weights (``alpha_1 / alpha_5``, ``alpha_2 / alpha_6``), SI."""
+DEFAULT_W_CP = (1e5, 1e5)
+DEFAULT_W_TORQUE_RATE = (1.0, 0.1)
+TABLE_I_MASS_KG = 98.0
+"""The default formulation's CP and torque-rate weights. With Table I's, next to the flywheel-angle weights
+(3e5 / 1e5 per rad^2) a CP error of 0.1 m cost less than 1 mrad of lean and a torque rate of 1 N m/s more than
+0.1 m: after a large push the plan returned the flywheel first and left the CP on the support's edge for
+seconds (the end-state checks failed: lipm floor 0 deg from 1260 N, 0.88 of the bound). These make the CP's
+return and the torso's comparable and let the torque move (with ``w_cop`` raised as much, for the QP's
+conditioning: lipm floor 1260 N settles in 2.9 s instead of 4.25 s). The sagittal torque rate keeps a third
+of Table I's weight: 0.3 let the full body's pitch torque jerk enough to roll the stance foot on the beam
+(lumber 22.5 deg, 900 N: foot tilt 0.1 rad; 1 and 3 recover it), and 3 left the torso tilted after a forward
+push on the rock (740 N)."""
 
 
 @dataclass
@@ -161,14 +179,23 @@ class CpMpcParams:
             [rad] (the angle between knots and the push estimate's lag overshoot slightly).
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
             2 halves them; the smooth angle between bounded knots stays within the margin).
-        w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2].
-        w_torque_rate: ``Hddot`` weight ``alpha_2 / alpha_6`` (3 sagittal, 1 lateral).
+        terminal_cop_margin: the plan's last CoP knot (where the ``"capturable"`` terminal puts the CP) keeps
+            this far inside the usable support, at most a quarter of its width per axis, in [m] (0: on its
+            edge). A CP captured on the edge with the flywheel at its angle limit is stuck: the CoP cannot
+            drive it back and returning the flywheel pushes it out; ending the horizon inside costs almost
+            nothing now (``exp(-omega T)`` of the margin) and keeps the way back open. Not in paper mode.
+        w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2]; default ``DEFAULT_W_CP`` (1e5), with
+            ``paper = true`` Table I's 1.
+        w_torque_rate: ``Hddot`` weight ``alpha_2 / alpha_6``, in [1/(N m/s)^2]; unset:
+            ``DEFAULT_W_TORQUE_RATE`` (1 sagittal, 0.1 lateral) scaled by the robot's mass (see
+            :meth:`torque_rate_weights`), with ``paper = true`` Table I's 3 and 1.
         w_cop_rate: ``pdot`` weight ``alpha_3 / alpha_7``.
         w_torque: ``Hdot`` weight ``alpha_4 / alpha_8``.
         w_cop: CoP offset from the support centre, in [1/m^2] (not in the paper, 0 in paper mode): with the
             Table I weights the CoP path is almost free (``alpha_3 = 1e-6``), the condensed Hessian nearly
-            singular and two solvers return CoP plans centimetres apart; this small weight (the CP's) makes
-            the plan unique and ProxQP's warm starts fast.
+            singular and two solvers return CoP plans centimetres apart; this weight (the CP's: much
+            smaller ones leave ProxQP's cold solves needing thousands of iterations) makes the plan unique
+            and ProxQP's warm starts fast.
         w_flywheel_angle: flywheel-angle weight, in [1/rad^2] (default formulation only).
         w_flywheel_momentum: flywheel-momentum weight, in [1/(N m s)^2] (default formulation only).
         w_terminal: weight of the terminal-condition slacks.
@@ -199,11 +226,12 @@ class CpMpcParams:
     angle_limit_shape: str | None = None
     flywheel_angle_margin: float = 0.02
     flywheel_angle_stride: int = 2
-    w_cp: tuple[float, float] = (1.0, 1.0)
-    w_torque_rate: tuple[float, float] = (3.0, 1.0)
+    terminal_cop_margin: float = 0.02
+    w_cp: tuple[float, float] | None = None
+    w_torque_rate: tuple[float, float] | None = None
     w_cop_rate: tuple[float, float] = (1e-6, 1e-6)
     w_torque: tuple[float, float] = (1e-3, 1e-3)
-    w_cop: tuple[float, float] = (1.0, 1.0)
+    w_cop: tuple[float, float] = (1e5, 1e5)
     w_flywheel_angle: tuple[float, float] = (3e5, 1e5)
     w_flywheel_momentum: tuple[float, float] = (300.0, 100.0)
     w_terminal: float = 1e10
@@ -217,7 +245,25 @@ class CpMpcParams:
     eps_abs: float = 1e-7
     max_iter: int = 30
 
+    def torque_rate_weights(self, robot: RobotParams) -> tuple[float, float]:
+        """Return the ``Hddot`` weights (x axis, y axis) for ``robot``, in [1/(N m/s)^2].
+
+        ``w_torque_rate`` as given; unset, Table I's in paper mode, else ``DEFAULT_W_TORQUE_RATE`` (set for
+        Table I's 98 kg) times ``(98 kg / robot.mass_kg)^2``: a lighter robot's torques are as much smaller,
+        and the same weight would let them jerk (the Unitree G1, 33 kg, slipped its foot off the rock in the
+        scaled paper push with the unscaled weight).
+        """
+        if self.w_torque_rate is not None:
+            return (float(self.w_torque_rate[0]), float(self.w_torque_rate[1]))
+        if self.paper:
+            return PAPER_W_TORQUE_RATE
+        scale = (TABLE_I_MASS_KG / robot.mass_kg) ** 2
+        return (DEFAULT_W_TORQUE_RATE[0] * scale, DEFAULT_W_TORQUE_RATE[1] * scale)
+
     def __post_init__(self) -> None:
+        # unset weights: Table I's in paper mode, this package's otherwise (frozen: set through object)
+        if self.w_cp is None:
+            object.__setattr__(self, "w_cp", PAPER_W_CP if self.paper else DEFAULT_W_CP)
         positive = ("rate_hz", "resolve_period", "step", "horizon", "first_step")
         for name in positive:
             if not getattr(self, name) > 0:
@@ -245,7 +291,6 @@ class CpMpcParams:
             )
         for name in (
             "w_cp",
-            "w_torque_rate",
             "w_cop_rate",
             "w_torque",
             "w_cop",
@@ -254,7 +299,7 @@ class CpMpcParams:
         ):
             if min(getattr(self, name)) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if min(self.w_torque_rate) <= 0 or min(self.w_cop_rate) <= 0:
+        if (self.w_torque_rate is not None and min(self.w_torque_rate) <= 0) or min(self.w_cop_rate) <= 0:
             raise ValueError("w_torque_rate and w_cop_rate must be > 0 (they keep the QP strictly convex)")
         if self.w_terminal <= 0 or self.w_angle_slack <= 0:
             raise ValueError("w_terminal and w_angle_slack must be > 0")
@@ -264,6 +309,8 @@ class CpMpcParams:
             raise ValueError(f"push_model must be one of {', '.join(PUSH_MODELS)}, got {self.push_model!r}")
         if self.push_decay <= 0 or self.push_filter < 0 or self.push_resolve_threshold <= 0:
             raise ValueError("push_decay and push_resolve_threshold must be > 0, push_filter >= 0")
+        if self.terminal_cop_margin < 0:
+            raise ValueError(f"terminal_cop_margin must be >= 0, got {self.terminal_cop_margin}")
         if self.flywheel_angle_stride < 1:
             raise ValueError(f"flywheel_angle_stride must be >= 1, got {self.flywheel_angle_stride}")
         if self.eps_abs <= 0 or self.max_iter < 1:
@@ -343,6 +390,7 @@ class CpMpcController(BalanceController):
         self.push_event = PushEvent(p.push_resolve_threshold)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.axes: list[_AxisSolver] = []
+        torque_rate = p.torque_rate_weights(robot)
         for i in range(2):
             model = AxisModel(
                 omega_radps=robot.omega_radps,
@@ -356,7 +404,7 @@ class CpMpcController(BalanceController):
             prediction = build_prediction(model, self.steps_s)
             weights = AxisWeights(
                 cp=p.w_cp[i],
-                torque_rate=p.w_torque_rate[i],
+                torque_rate=torque_rate[i],
                 cop_rate=p.w_cop_rate[i],
                 torque=p.w_torque[i],
                 flywheel_angle=p.w_flywheel_angle[i],
@@ -487,6 +535,7 @@ class CpMpcController(BalanceController):
         if self._split_shapes:
             self._update_split(estimate, support)
         margin = self.params.flywheel_angle_margin
+        inward = np.minimum(0.0 if self.params.paper else self.params.terminal_cop_margin, 0.25 * (hi - lo))
         total_us, iters, slack, angle_slack, status = 0.0, 0, 0.0, 0.0, 0
         for ax in self.axes:
             i = ax.index
@@ -500,6 +549,7 @@ class CpMpcController(BalanceController):
                     max(self._axis_angle[i][0] - margin, 1e-3),
                     max(self._axis_angle[i][1] - margin, 1e-3),
                 ),
+                terminal_cop_bounds=(float(lo[i] + inward[i]), float(hi[i] - inward[i])),
             )
             if self.record_qps:
                 self.recorded_qps.append((i, data))

@@ -311,6 +311,7 @@ class AxisQp:
         cop_bounds: tuple[float, float],
         torque_Nm: float | None = None,
         angle_rad: float | tuple[float, float] | None = None,
+        terminal_cop_bounds: tuple[float, float] | None = None,
     ) -> QpData:
         """Return the scaled QP for the initial state ``x0``.
 
@@ -318,6 +319,10 @@ class AxisQp:
         bounds ``(lo, hi)`` [m] of this axis; ``torque_Nm`` [N m] and ``angle_rad`` [rad] replace the
         constructor's limits for this solve (a split of a disc-shaped limit; the scaling keeps the
         constructor's); ``angle_rad`` may be ``(below, above)``: ``-below <= theta <= above``.
+        ``terminal_cop_bounds`` ``(lo, hi)`` [m], inside ``cop_bounds``, bound the last knot's CoP instead:
+        with the ``"capturable"`` terminal (``xi_N = p_N``) the plan then ends with the CP that far inside the
+        edge, where the CoP can still drive it back and there is room to return the flywheel (a plan that
+        ends with the CP on the edge and the flywheel at its angle limit ends where neither can move).
         """
         g = self._g_lin.copy()
         g[: self.n_u] += self._g_x @ x0 - self._g_r * xi_ref
@@ -327,6 +332,9 @@ class AxisQp:
         tmax = self.limits.torque_Nm if torque_Nm is None else float(torque_Nm)
         l_box, u_box = self._l_box0.copy(), self._u_box0.copy()
         l_box[0 : self.n_u : 2], u_box[0 : self.n_u : 2] = lo, hi
+        if terminal_cop_bounds is not None:
+            l_box[self.n_u - 2] = max(lo, min(terminal_cop_bounds[0], hi))
+            u_box[self.n_u - 2] = min(hi, max(terminal_cop_bounds[1], l_box[self.n_u - 2]))
         l_box[1 : self.n_u : 2], u_box[1 : self.n_u : 2] = -tmax, tmax
         l_box[: self.n_u] /= self.D[: self.n_u]
         u_box[: self.n_u] /= self.D[: self.n_u]
