@@ -91,7 +91,6 @@ PAPER_W_TORQUE_RATE = (3.0, 1.0)
 """Table I's CP and torque-rate weights (``alpha_1 / alpha_5``, ``alpha_2 / alpha_6``), SI."""
 DEFAULT_W_CP = (1e5, 1e5)
 DEFAULT_W_TORQUE_RATE = (1.0, 0.1)
-TABLE_I_MASS_KG = 98.0
 """The default formulation's CP and torque-rate weights. With Table I's, next to the flywheel-angle weights
 (3e5 / 1e5 per rad^2) a CP error of 0.1 m cost less than 1 mrad of lean and a torque rate of 1 N m/s more than
 0.1 m: after a large push the plan returned the flywheel first and left the CP on the support's edge for
@@ -100,7 +99,8 @@ return and the torso's comparable and let the torque move (with ``w_cop`` raised
 conditioning: lipm floor 1260 N settles in 2.9 s instead of 4.25 s). The sagittal torque rate keeps a third
 of Table I's weight: 0.3 let the full body's pitch torque jerk enough to roll the stance foot on the beam
 (lumber 22.5 deg, 900 N: foot tilt 0.1 rad; 1 and 3 recover it), and 3 left the torso tilted after a forward
-push on the rock (740 N)."""
+push on the rock (740 N). The torque-rate weights are for Table I's mass;
+:meth:`CpMpcParams.torque_rate_weights` scales them to the robot's."""
 
 
 @dataclass
@@ -257,7 +257,7 @@ class CpMpcParams:
             return (float(self.w_torque_rate[0]), float(self.w_torque_rate[1]))
         if self.paper:
             return PAPER_W_TORQUE_RATE
-        scale = (TABLE_I_MASS_KG / robot.mass_kg) ** 2
+        scale = (RobotParams.table_i().mass_kg / robot.mass_kg) ** 2
         return (DEFAULT_W_TORQUE_RATE[0] * scale, DEFAULT_W_TORQUE_RATE[1] * scale)
 
     def __post_init__(self) -> None:
