@@ -42,6 +42,7 @@ import pinocchio as pin
 
 from surena_sim import robot as rb
 from surena_sim.contacts import SupportTracker
+from surena_sim.errors import ModelError
 from surena_sim.robots.description import SIDES
 from surena_sim.scene import Scene
 from surena_sim.state import FootWrench, StateEstimate
@@ -60,6 +61,27 @@ def tilt_vector(zx: float, zy: float, zz: float) -> np.ndarray:
     angle = math.atan2(s, zz)
     scale = angle / s if s > 1e-9 else 1.0
     return np.array([-zy * scale, zx * scale])
+
+
+def tilt_vector_rate(zx: float, zy: float, zz: float, wx: float, wy: float, wz: float) -> np.ndarray:
+    """Time derivative of :func:`tilt_vector` for a body turning at ``omega`` (world axes), in [rad/s].
+
+    ``zdot = omega x z``; the tilt ``k (-z_y, z_x)`` with ``k = angle / s``, ``s = |(z_x, z_y)|``,
+    ``angle = atan2(s, z_z)`` differentiates to ``kdot (-z_y, z_x) + k (-zdot_y, zdot_x)``. A turn about
+    the body's own z axis moves no tilt (``omega`` parallel to ``z``: ``zdot = 0``). Shape ``(2,)``.
+    """
+    dzx = wy * zz - wz * zy
+    dzy = wz * zx - wx * zz
+    dzz = wx * zy - wy * zx
+    s = math.hypot(zx, zy)
+    if s < 1e-6:  # upright: k = 1, kdot = 0
+        return np.array([-dzy, dzx])
+    angle = math.atan2(s, zz)
+    k = angle / s
+    ds = (zx * dzx + zy * dzy) / s
+    dangle = ds * zz - s * dzz  # (z_x, z_y, z_z) is a unit vector
+    dk = (dangle * s - angle * ds) / (s * s)
+    return np.array([-zy * dk - dzy * k, zx * dk + dzx * k])
 
 
 class StateEstimator:
@@ -108,6 +130,11 @@ class StateEstimator:
                 )
             )
         self._torso = scene.torso_body_id
+        self._torso_frame = self.pin_model.getFrameId(scene.robot.torso_body)
+        if self._torso_frame >= self.pin_model.nframes:
+            raise ModelError(
+                f"{scene.robot.name}: no Pinocchio frame for the torso body {scene.robot.torso_body!r}"
+            )
 
     # ----------------------------------------------------------------------------------------------
     def foot_wrench(self, data: mujoco.MjData, side: str) -> FootWrench:
@@ -245,6 +272,11 @@ class StateEstimator:
         torso_rot = data.xmat[self._torso]
         zx, zy, zz = float(torso_rot[2]), float(torso_rot[5]), float(torso_rot[8])  # the torso's z axis
         tilt = tilt_vector(zx, zy, zz)
+        # computeCentroidalMomentum ran the forward kinematics with v: the frame velocity is current
+        wx, wy, wz = pin.getFrameVelocity(
+            self.pin_model, self.pin_data, self._torso_frame, pin.LOCAL_WORLD_ALIGNED
+        ).angular.tolist()
+        tilt_rate = tilt_vector_rate(zx, zy, zz, wx, wy, wz)
         return StateEstimate(
             time_s=float(data.time),
             com_in_world=com,
@@ -259,6 +291,7 @@ class StateEstimator:
             support=support,
             omega_radps=omega,
             torso_tilt_in_world=tilt,
+            torso_tilt_rate_in_world=tilt_rate,
             foot_wrenches=wrenches,
             push_force_true_in_world=None
             if push_force_true_in_world is None

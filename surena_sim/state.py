@@ -111,6 +111,8 @@ class StateEstimate:
         support: support polygon of the current contact, from the contact geometry.
         omega_radps: LIPM natural frequency used for the CP, in [1/s].
         torso_tilt_in_world: upper-body rotation about world x and y (roll, pitch), shape ``(2,)`` in [rad].
+        torso_tilt_rate_in_world: time derivative of ``torso_tilt_in_world``, shape ``(2,)`` in [rad/s];
+            ``None`` where the estimator gives none.
         foot_wrenches: measured wrench per foot in contact, keyed ``"left"`` / ``"right"``.
         push_force_true_in_world: the true external push, shape ``(3,)`` in [N]; set only for
             controllers in an explicitly labelled oracle mode, ``None`` otherwise.
@@ -133,6 +135,7 @@ class StateEstimate:
     support: SupportPolygon
     omega_radps: float
     torso_tilt_in_world: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    torso_tilt_rate_in_world: np.ndarray | None = None
     foot_wrenches: dict[str, FootWrench] = field(default_factory=dict)
     push_force_true_in_world: np.ndarray | None = None
     external_force_in_world: np.ndarray | None = None

@@ -56,14 +56,15 @@ LIMIT_NAMES = {name: name.removeprefix("no_") for name in CHECK_NAMES}
 def limit_name(check: str | None, reason: str | None) -> str | None:
     """Name what limited a failed run, for a stress map's ``limit`` column; ``None`` when nothing failed.
 
-    The name of the first failed check (:data:`LIMIT_NAMES`), made more specific for the two checks that
-    cover several causes: a run stopped early because the robot clearly fell (``fell``), and the lipm plant's
-    flywheel reaching its angle limit (``flywheel_angle``).
+    The name of the first failed check (:data:`LIMIT_NAMES`), made more specific for the checks that cover
+    several causes: a run stopped early because the robot clearly fell, or whose stance sole carries no load
+    (a finite state with an undefined CoP: ``fell``, not ``finite_state``), and the lipm plant's flywheel
+    reaching its angle limit (``flywheel_angle``).
     """
     if check is None:
         return None
     text = (reason or "").lower()
-    if check == "full_duration" and "fell" in text:
+    if check in ("full_duration", "finite_state") and "fell" in text:
         return "fell"
     if check == "no_plant_failure" and "angle limit" in text:
         return "flywheel_angle"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from surena_sim import robot as rb
-from surena_sim.estimate import StateEstimator, tilt_vector
+from surena_sim.estimate import StateEstimator, tilt_vector, tilt_vector_rate
 from surena_sim.scene import build_scene
 
 
@@ -250,3 +250,65 @@ def test_tilt_vector_keeps_a_small_pitch_small_at_a_large_roll():
     tilt = tilt_vector(*z_body)
     assert abs(tilt[1]) < 0.15
     assert float(np.linalg.norm(tilt)) == pytest.approx(math.acos(z_body[2]))
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.3, 1.1, 2.4])
+@pytest.mark.parametrize("omega", [(0.4, -1.3, 0.0), (-2.0, 0.5, 3.0), (0.0, 0.0, 1.5)])
+def test_tilt_vector_rate_is_the_derivative_of_the_tilt(angle, omega):
+    # a body tilted about a horizontal axis at 0.7 rad heading turns at a constant omega (world): the tilt's
+    # central difference over +-1 us against the closed-form derivative
+    axis = np.array([math.cos(0.7), math.sin(0.7), 0.0])
+    z0 = math.cos(angle) * np.array([0.0, 0.0, 1.0]) + math.sin(angle) * np.cross(axis, [0.0, 0.0, 1.0])
+    w = np.asarray(omega, dtype=float)
+    h = 1e-6
+
+    def z_at(t):
+        rot = np.zeros(9)
+        quat = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(quat, w / max(np.linalg.norm(w), 1e-300), float(np.linalg.norm(w)) * t)
+        mujoco.mju_quat2Mat(rot, quat)
+        return rot.reshape(3, 3) @ z0
+
+    numeric = (tilt_vector(*z_at(h)) - tilt_vector(*z_at(-h))) / (2 * h)
+    np.testing.assert_allclose(tilt_vector_rate(*z0, *w), numeric, atol=1e-6)
+
+
+def test_tilt_vector_rate_ignores_a_turn_about_the_body_axis():
+    z_body = np.array([math.sin(0.9), 0.0, math.cos(0.9)])
+    np.testing.assert_allclose(tilt_vector_rate(*z_body, *(2.0 * z_body)), 0.0, atol=1e-12)
+
+
+def test_torso_tilt_rate_matches_finite_differences_of_the_tilt():
+    """Pinocchio's torso velocity through tilt_vector_rate = d/dt of the tilt MuJoCo's torso frame gives."""
+    scene = build_scene("floor", "both")
+    data = scene.make_data()
+    estimator = StateEstimator(scene)
+    m = scene.model
+    base = scene.initial_qpos[7:].copy()
+    iw = m.joint("waist_pitch").qposadr[0] - 7
+    ir = m.joint("waist_roll").qposadr[0] - 7
+    iy = m.joint("waist_yaw").qposadr[0] - 7
+    dt = m.opt.timestep
+
+    def target(k):
+        tgt = base.copy()
+        tgt[iw] += 0.4 * math.sin(2 * math.pi * 2 * k * dt)
+        tgt[ir] += 0.3 * math.sin(2 * math.pi * 3 * k * dt)
+        tgt[iy] += 0.5 * math.sin(2 * math.pi * 1.5 * k * dt)
+        return tgt
+
+    tilt, rate = [], []
+
+    def record(_k):
+        e = estimator.estimate(data)
+        tilt.append(e.torso_tilt_in_world)
+        rate.append(e.torso_tilt_rate_in_world)
+
+    _hold(scene, data, target, 250, forward=True, callback=record)
+    tilt, rate = np.array(tilt), np.array(rate)
+    # MuJoCo's implicit-fast Euler: q_k = q_{k-1} + dt v_k, so the backward difference is the rate at v_k
+    # (up to the tilt's curvature over one step, ~dt/2 |d rate/dt|); reading the torso's world omega_xy as
+    # the tilt rate instead would be off by ~1 rad/s here (the waist yaws at up to 4.7 rad/s, tilted)
+    fd = (tilt[1:] - tilt[:-1]) / dt
+    assert np.abs(rate).max() > 1.0  # the torso really turned
+    np.testing.assert_allclose(rate[1:], fd, atol=0.015)

@@ -121,3 +121,14 @@ def test_after_a_push_near_the_limit_the_cp_comes_back_within_3_s():
     table_i_weights = {"w_cp": [1.0, 1.0], "w_torque_rate": [3.0, 1.0], "w_cop": [1.0, 1.0]}
     table_i = run("floor", (0.88 * bound, 0.0), table_i_weights)
     assert cp_error_at(table_i, PUSH_START + 0.05 + 3.0) > 0.05
+
+
+def test_the_residual_rate_is_zero_where_the_flywheel_is_the_model():
+    """On the lipm plant the torso is the model's flywheel (``theta_dot = H / I`` exactly): the residual rate
+    correction adds nothing and the run is the default's, bit for bit."""
+    force = (300.0, 120.0)
+    base = run("lumber", force, duration=2.0)
+    corrected = run("lumber", force, {"flywheel_rate_residual": 0.3}, duration=2.0)
+    assert np.abs(base.flywheel_angle).max() > 0.1  # the hip strategy acted
+    np.testing.assert_array_equal(corrected.torque_cmd, base.torque_cmd)
+    np.testing.assert_array_equal(corrected.cop_cmd, base.cop_cmd)

@@ -58,6 +58,7 @@ def test_is_a_balance_controller_with_frozen_params():
         {"w_cp": [1.0]},
         {"first_step": 0.2},
         {"terminal_cop_margin": -0.01},
+        {"flywheel_rate_residual": -0.3},
         {"torque_limit": -1.0},
         {"oracle": 1},
     ],

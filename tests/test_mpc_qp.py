@@ -220,3 +220,38 @@ def test_terminal_cop_bounds_outside_the_box_are_clipped_into_it():
     d = axis.qp.build(x0, 0.0, (0.0, 0.0), terminal_cop_bounds=(0.01, -0.01))  # a point: nothing to keep
     k = axis.qp.n_u - 2
     assert d.l_box[k] * axis.qp.D[k] == pytest.approx(0.0) and d.u_box[k] * axis.qp.D[k] == pytest.approx(0.0)
+
+
+def test_a_constant_theta_offset_is_the_same_qp_as_the_angle_shifted_by_it():
+    """Closed form: theta enters nothing but the angle rows, so offsetting every knot's predicted angle by c
+    is the QP of the initial angle shifted by c (both well inside the limits)."""
+    ctl = CpMpcController({}, ROBOT)
+    for axis in ctl.axes:
+        x0 = np.array([0.01, 0.05, 0.0, 20.0, 100.0, 3.0, 0.1])
+        shifted = x0.copy()
+        shifted[6] += 0.2
+        n_knots = axis.qp.prediction.n_steps
+        a = axis.qp.build(x0, 0.0, (-0.075, 0.075), theta_offset=np.full(n_knots, 0.2))
+        b = axis.qp.build(shifted, 0.0, (-0.075, 0.075))
+        np.testing.assert_allclose(a.g, b.g, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(a.l, b.l, rtol=1e-12)
+        np.testing.assert_allclose(a.u, b.u, rtol=1e-12)
+        np.testing.assert_array_equal(a.b, b.b)
+
+
+def test_a_rising_theta_offset_makes_the_plan_lean_less():
+    """The torso moving faster than ``H / I`` (a positive residual rate, 0.15 rad more over the horizon): the
+    plan's own angle, the part its torques make, ends lower."""
+    ctl = CpMpcController({}, ROBOT)
+    axis = ctl.axes[0]
+    x0 = np.array([0.0, 0.09, 0.0, 0.0, 0.0, 0.0, 0.0])
+    times = np.cumsum(axis.qp.prediction.steps_s)
+    ends = {}
+    for name, offset in (("none", None), ("rising", 0.5 * 0.3 * -np.expm1(-times / 0.3))):
+        d = axis.qp.build(x0, 0.0, (-0.075, 0.075), theta_offset=offset)
+        res = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in).solve(d)
+        assert res.ok
+        ends[name] = axis.qp.unscale(res.z, x0).states[:, 6]
+    assert ends["none"].max() > 0.05  # the CP error made it lean
+    assert ends["rising"].max() < ends["none"].max()
+    assert ends["rising"][-1] < ends["none"][-1] - 0.05

@@ -197,6 +197,10 @@ def test_the_failed_check_names_the_limit(check, changes, reason):
 def test_limit_of_a_fall_and_of_the_flywheel_angle():
     fell = judge(good_run(time_s=T[:3000], stop_reason="fell: CP more than 1 m from the support centre"))
     assert fell.failed_check == "full_duration" and fell.limit == "fell"
+    # no sole carries load: the state is finite, the CoP undefined: a fall, not a numerical failure
+    unloaded = judge(good_run(nan_state=TimedEvent(1.47, "fell: no load on the stance sole (CoP undefined)")))
+    assert unloaded.failed_check == "finite_state" and unloaded.limit == "fell"
+    assert judge(good_run(nan_state=TimedEvent(1.47, "NaN in state"))).limit == "finite_state"
     angle = judge(good_run(plant_failure=TimedEvent(1.4, "flywheel past its angle limit (1.001 x ...)")))
     assert angle.failed_check == "no_plant_failure" and angle.limit == "flywheel_angle"
     # the earliest failure decides, whatever comes later

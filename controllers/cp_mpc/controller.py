@@ -61,6 +61,7 @@ from surena_controllers.cp_mpc.model import (
     build_prediction,
     horizon_steps,
 )
+from surena_controllers.cp_mpc.model import H as H_STATE
 from surena_controllers.cp_mpc.qp import (
     TERMINALS,
     AxisLimits,
@@ -198,6 +199,9 @@ class CpMpcParams:
             and ProxQP's warm starts fast.
         w_flywheel_angle: flywheel-angle weight, in [1/rad^2] (default formulation only).
         w_flywheel_momentum: flywheel-momentum weight, in [1/(N m s)^2] (default formulation only).
+        flywheel_rate_residual: the torso's measured tilt rate less the model's ``H / I`` (the momentum
+            the other links carry) is predicted to decay over this time constant, in [s], and the angle it
+            adds enters the plan (0: the model's ``theta_dot = H / I`` alone).
         w_terminal: weight of the terminal-condition slacks.
         w_angle_slack: weight of the flywheel-angle slack.
         terminal: ``"capturable"`` or ``"paper"`` (see ``qp.py``).
@@ -234,6 +238,7 @@ class CpMpcParams:
     w_cop: tuple[float, float] = (1e5, 1e5)
     w_flywheel_angle: tuple[float, float] = (3e5, 1e5)
     w_flywheel_momentum: tuple[float, float] = (300.0, 100.0)
+    flywheel_rate_residual: float = 0.0
     w_terminal: float = 1e10
     w_angle_slack: float = 1e10
     terminal: str = "capturable"
@@ -309,6 +314,8 @@ class CpMpcParams:
             raise ValueError(f"push_model must be one of {', '.join(PUSH_MODELS)}, got {self.push_model!r}")
         if self.push_decay <= 0 or self.push_filter < 0 or self.push_resolve_threshold <= 0:
             raise ValueError("push_decay and push_resolve_threshold must be > 0, push_filter >= 0")
+        if self.flywheel_rate_residual < 0:
+            raise ValueError(f"flywheel_rate_residual must be >= 0, got {self.flywheel_rate_residual}")
         if self.terminal_cop_margin < 0:
             raise ValueError(f"terminal_cop_margin must be >= 0, got {self.terminal_cop_margin}")
         if self.flywheel_angle_stride < 1:
@@ -379,10 +386,14 @@ class CpMpcController(BalanceController):
         self.resolve_on_push = p.resolve_on_push and not p.paper
         self.steps_s = p.steps_s()
         self.knot_times_s = np.concatenate([[0.0], np.cumsum(self.steps_s)])
+        tr = p.flywheel_rate_residual
+        # angle per unit of residual rate at the end of each step, in [s]: int_0^t exp(-s / tr) ds
+        self._residual_gain_s = tr * -np.expm1(-self.knot_times_s[1:] / tr) if tr > 0 else None
         self.normal_force_N = robot.weight_N
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
         # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
         inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
+        self.axes_inertia = (float(inertia[0]), float(inertia[1]))
         self.limits = p.flywheel_limits(robot)
         self.usable_support = SupportInset(p.support_margin)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
@@ -528,6 +539,15 @@ class CpMpcController(BalanceController):
                 x0 += [-float(momentum[0]), -float(tilt[0])]
         return np.array(x0)
 
+    def _theta_offset(self, estimate: StateEstimate, i: int, x0: np.ndarray) -> np.ndarray | None:
+        """Per-knot angle the residual tilt rate adds (``flywheel_rate_residual``), shape ``(N,)``, [rad]."""
+        rate = estimate.torso_tilt_rate_in_world
+        if self._residual_gain_s is None or not self.with_flywheel or rate is None:
+            return None
+        axis_rate = float(rate[1]) if i == 0 else -float(rate[0])  # as the axis state's theta
+        residual = axis_rate - float(x0[H_STATE]) / self.axes_inertia[i]
+        return residual * self._residual_gain_s
+
     def _solve(self, estimate: StateEstimate, force: np.ndarray, t: float) -> dict[str, float]:
         support = self.usable_support(estimate.support)
         lo, hi = support.bounds()
@@ -550,6 +570,7 @@ class CpMpcController(BalanceController):
                     max(self._axis_angle[i][1] - margin, 1e-3),
                 ),
                 terminal_cop_bounds=(float(lo[i] + inward[i]), float(hi[i] - inward[i])),
+                theta_offset=self._theta_offset(estimate, i, x0),
             )
             if self.record_qps:
                 self.recorded_qps.append((i, data))

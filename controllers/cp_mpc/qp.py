@@ -275,6 +275,8 @@ class AxisQp:
             nk = len(self._theta_knots)
             Gt = G[pr.rows(THETA)][self._theta_knots]
             self._phi_theta = Phi[pr.rows(THETA)][self._theta_knots]
+            # a per-knot angle offset d (build's theta_offset) adds 2 G_theta' (q_theta d) to the gradient
+            self._g_theta = 2.0 * G[pr.rows(THETA)].T * (rho * weights.flywheel_angle)
             upper = np.hstack([Gt, np.zeros((nk, n_term)), -np.ones((nk, 1))])
             lower = np.hstack([Gt, np.zeros((nk, n_term)), np.ones((nk, 1))])
             blocks += [upper, lower]
@@ -312,6 +314,7 @@ class AxisQp:
         torque_Nm: float | None = None,
         angle_rad: float | tuple[float, float] | None = None,
         terminal_cop_bounds: tuple[float, float] | None = None,
+        theta_offset: np.ndarray | None = None,
     ) -> QpData:
         """Return the scaled QP for the initial state ``x0``.
 
@@ -323,9 +326,13 @@ class AxisQp:
         with the ``"capturable"`` terminal (``xi_N = p_N``) the plan then ends with the CP that far inside the
         edge, where the CoP can still drive it back and there is room to return the flywheel (a plan that
         ends with the CP on the edge and the flywheel at its angle limit ends where neither can move).
+        ``theta_offset``, shape ``(N,)`` in [rad], is added to the predicted flywheel angle at each knot
+        (the part of the angle's motion the model's ``H / I`` does not predict), in the cost and the bounds.
         """
         g = self._g_lin.copy()
         g[: self.n_u] += self._g_x @ x0 - self._g_r * xi_ref
+        if theta_offset is not None and self.flywheel:
+            g[: self.n_u] += self._g_theta @ theta_offset
         g *= self.D * self.objective_scale
         b = (self.terminal_targets * xi_ref - self._b_x @ x0) / self._a_norm
         lo, hi = cop_bounds
@@ -340,6 +347,8 @@ class AxisQp:
         u_box[: self.n_u] /= self.D[: self.n_u]
         if self.flywheel:
             fth = self._phi_theta @ x0
+            if theta_offset is not None:
+                fth = fth + theta_offset[self._theta_knots]
             # never ask for less than the current angle (an angle inside the margin would force slack on
             # every knot and stall the return): the bound is relaxed to |theta_0| until the angle is back
             if angle_rad is None:

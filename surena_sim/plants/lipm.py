@@ -128,6 +128,7 @@ class LipmPlant:
             support=self.support,
             omega_radps=w,
             torso_tilt_in_world=self.angle.copy(),
+            torso_tilt_rate_in_world=self.momentum / self.inertia,
             push_force_true_in_world=np.asarray(next_push, dtype=float).copy() if self.oracle else None,
         )
 
