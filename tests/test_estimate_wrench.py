@@ -25,6 +25,23 @@ def _hold(scene, data, target, steps, kp=600.0, kd=40.0, forward=False, callback
             callback(k)
 
 
+def _joint_waves(scene, waves):
+    """Posture target per step ``k``: the initial posture plus ``amp sin(2 pi f k dt)`` on each named joint
+    (``waves``: joint name -> ``(amp [rad], f [Hz])``)."""
+    m = scene.model
+    base = scene.initial_qpos[7:].copy()
+    dt = m.opt.timestep
+    index = {m.joint(name).qposadr[0] - 7: wave for name, wave in waves.items()}
+
+    def target(k):
+        tgt = base.copy()
+        for i, (amp, freq) in index.items():
+            tgt[i] += amp * math.sin(2 * math.pi * freq * k * dt)
+        return tgt
+
+    return target
+
+
 def _contact_wrench_about(scene, data, side, point):
     """Ground wrench on a sole from mj_contactForce (contact frame -> world), about ``point``."""
     g = scene.sole_geom_ids[side]
@@ -90,17 +107,8 @@ def test_momentum_rate_matches_finite_differences_on_the_floor():
     data = scene.make_data()
     estimator = StateEstimator(scene)
     m = scene.model
-    base = scene.initial_qpos[7:].copy()
-    iw = m.joint("waist_pitch").qposadr[0] - 7
-    ia = m.joint("left_shoulder_roll").qposadr[0] - 7
     dt = m.opt.timestep
-
-    def target(k):
-        tgt = base.copy()
-        tgt[iw] += 0.3 * math.sin(2 * math.pi * 3 * k * dt)
-        tgt[ia] += 0.5 * math.sin(2 * math.pi * 2 * k * dt)
-        return tgt
-
+    target = _joint_waves(scene, {"waist_pitch": (0.3, 3.0), "left_shoulder_roll": (0.5, 2.0)})
     H, Hdot, L, F = [], [], [], []
 
     def record(_k):
@@ -283,20 +291,9 @@ def test_torso_tilt_rate_matches_finite_differences_of_the_tilt():
     scene = build_scene("floor", "both")
     data = scene.make_data()
     estimator = StateEstimator(scene)
-    m = scene.model
-    base = scene.initial_qpos[7:].copy()
-    iw = m.joint("waist_pitch").qposadr[0] - 7
-    ir = m.joint("waist_roll").qposadr[0] - 7
-    iy = m.joint("waist_yaw").qposadr[0] - 7
-    dt = m.opt.timestep
-
-    def target(k):
-        tgt = base.copy()
-        tgt[iw] += 0.4 * math.sin(2 * math.pi * 2 * k * dt)
-        tgt[ir] += 0.3 * math.sin(2 * math.pi * 3 * k * dt)
-        tgt[iy] += 0.5 * math.sin(2 * math.pi * 1.5 * k * dt)
-        return tgt
-
+    dt = scene.model.opt.timestep
+    waves = {"waist_pitch": (0.4, 2.0), "waist_roll": (0.3, 3.0), "waist_yaw": (0.5, 1.5)}
+    target = _joint_waves(scene, waves)
     tilt, rate = [], []
 
     def record(_k):
