@@ -201,7 +201,8 @@ class CpMpcParams:
         w_flywheel_momentum: flywheel-momentum weight, in [1/(N m s)^2] (default formulation only).
         flywheel_rate_residual: the torso's measured tilt rate less the model's ``H / I`` (the momentum
             the other links carry) is predicted to decay over this time constant, in [s], and the angle it
-            adds enters the plan (0: the model's ``theta_dot = H / I`` alone).
+            adds enters the plan (0, the default: the model's ``theta_dot = H / I`` alone; 0.3 s made the
+            rock's 16-direction map worse, ``docs/sweeps/2026-12-22-flywheel-return``).
         w_terminal: weight of the terminal-condition slacks.
         w_angle_slack: weight of the flywheel-angle slack.
         terminal: ``"capturable"`` or ``"paper"`` (see ``qp.py``).
