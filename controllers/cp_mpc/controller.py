@@ -394,7 +394,6 @@ class CpMpcController(BalanceController):
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
         # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
         inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
-        self.axes_inertia = (float(inertia[0]), float(inertia[1]))
         self.limits = p.flywheel_limits(robot)
         self.usable_support = SupportInset(p.support_margin)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
@@ -540,13 +539,13 @@ class CpMpcController(BalanceController):
                 x0 += [-float(momentum[0]), -float(tilt[0])]
         return np.array(x0)
 
-    def _theta_offset(self, estimate: StateEstimate, i: int, x0: np.ndarray) -> np.ndarray | None:
+    def _theta_offset(self, estimate: StateEstimate, ax: _AxisSolver, x0: np.ndarray) -> np.ndarray | None:
         """Per-knot angle the residual tilt rate adds (``flywheel_rate_residual``), shape ``(N,)``, [rad]."""
         rate = estimate.torso_tilt_rate_in_world
         if self._residual_gain_s is None or not self.with_flywheel or rate is None:
             return None
-        axis_rate = float(rate[1]) if i == 0 else -float(rate[0])  # as the axis state's theta
-        residual = axis_rate - float(x0[H_STATE]) / self.axes_inertia[i]
+        axis_rate = float(rate[1]) if ax.index == 0 else -float(rate[0])  # as the axis state's theta
+        residual = axis_rate - float(x0[H_STATE]) / ax.model.inertia_kgm2
         return residual * self._residual_gain_s
 
     def _solve(self, estimate: StateEstimate, force: np.ndarray, t: float) -> dict[str, float]:
@@ -571,7 +570,7 @@ class CpMpcController(BalanceController):
                     max(self._axis_angle[i][1] - margin, 1e-3),
                 ),
                 terminal_cop_bounds=(float(lo[i] + inward[i]), float(hi[i] - inward[i])),
-                theta_offset=self._theta_offset(estimate, i, x0),
+                theta_offset=self._theta_offset(estimate, ax, x0),
             )
             if self.record_qps:
                 self.recorded_qps.append((i, data))
