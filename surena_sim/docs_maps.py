@@ -4,6 +4,8 @@
 ``cp_mpc`` and ``ankle_cp`` and draws both against the analytic LIPM + flywheel bound in
 ``docs/maps/{rock,lumber,floor}.png``; ``docs/maps/ratios.md`` lists max / bound per direction. The sweeps
 are kept (with their journals) under ``--runs-dir``, so ``--resume`` continues an interrupted regeneration.
+``--from DIR`` draws the figures and the table from finished sweeps instead (``DIR/<terrain>-<controller>/``
+holding a ``stress.json``, as ``--runs-dir`` or ``surena-sim stress --out`` leave them) and runs nothing.
 For a quick look: ``--plant lipm --directions 8``.
 """
 
@@ -35,8 +37,12 @@ def regenerate(
     out_dir: Path,
     resume: bool,
     progress: bool,
+    from_dir: Path | None = None,
 ) -> dict[str, dict]:
-    """Run the sweeps and draw the maps; returns ``{terrain: {controller: StressResult}}``."""
+    """Run the sweeps (or read them from ``from_dir``) and draw the maps.
+
+    Returns ``{terrain: {controller: ratios}}``, the max / bound per direction (first push duration).
+    """
     from surena_sim.output.atomic import atomic_write_text
     from surena_sim.runner import resolve_scenario
     from surena_sim.stress import report, sweep
@@ -57,28 +63,48 @@ def regenerate(
         results[terrain] = {}
         dirs = []
         for controller in controllers:
-            scenario = resolve_scenario(TERRAIN_SCENARIOS[terrain], controller, [f'sim.plant="{plant}"'])
-            settings = sweep.StressSettings(
-                controller=controller, angles_deg=sweep.default_angles(directions), tolerance_N=tolerance_N
-            )
-            sweep_dir = runs_dir / plant / f"{terrain}-{controller}"
-            resumable = resume and (sweep_dir / "journal.jsonl").exists()
-            result = sweep.run_sweep(
-                scenario,
-                settings,
-                out_dir=sweep_dir,
-                backend=make_backend(backend_name, workers or os.cpu_count(), None),
-                resume=resumable,
-                progress=progress,
-            )
-            report.write_results(result, sweep_dir)
-            results[terrain][controller] = result
+            if from_dir is not None:
+                sweep_dir = from_dir / f"{terrain}-{controller}"
+                data = load_sweep(sweep_dir)
+                curve = data.curves[min(data.curves)]
+                if len(curve.angles_deg) != directions or (data.plant and data.plant != plant):
+                    raise SurenaError(
+                        f"{sweep_dir}: a {data.plant or '?'}-plant sweep of {len(curve.angles_deg)} "
+                        f"directions, not {plant} / {directions} (pass --plant and --directions to match)"
+                    )
+                ratios = [
+                    float(f / b) if b > 0 else 0.0
+                    for f, b in zip(curve.max_force_N, curve.bound_force_N, strict=True)
+                ]
+                note = f"drawn from {sweep_dir}"
+            else:
+                scenario = resolve_scenario(TERRAIN_SCENARIOS[terrain], controller, [f'sim.plant="{plant}"'])
+                settings = sweep.StressSettings(
+                    controller=controller,
+                    angles_deg=sweep.default_angles(directions),
+                    tolerance_N=tolerance_N,
+                )
+                sweep_dir = runs_dir / plant / f"{terrain}-{controller}"
+                resumable = resume and (sweep_dir / "journal.jsonl").exists()
+                result = sweep.run_sweep(
+                    scenario,
+                    settings,
+                    out_dir=sweep_dir,
+                    backend=make_backend(backend_name, workers or os.cpu_count(), None),
+                    resume=resumable,
+                    progress=progress,
+                )
+                report.write_results(result, sweep_dir)
+                ratios = [d.ratio for d in result.directions]
+                note = (
+                    f"{result.runs_executed} runs simulated in {result.wall_s:.0f} s "
+                    f"({result.runs_reused} taken from the journal)"
+                )
+            results[terrain][controller] = ratios
             dirs.append(sweep_dir)
-            ratios = [d.ratio for d in result.directions]
             lines.append(
                 f"- {terrain} / {controller}: min {min(ratios):.2f}, mean {sum(ratios) / len(ratios):.2f}, "
-                f"max {max(ratios):.2f}; {result.runs_executed} runs simulated in {result.wall_s:.0f} s "
-                f"({result.runs_reused} taken from the journal)"
+                f"max {max(ratios):.2f}; {note}"
             )
         figure = plot_sweeps(
             [load_sweep(d) for d in dirs],
@@ -93,8 +119,8 @@ def regenerate(
     ]
     lines.append("|---|---|" + "---|" * directions)
     for terrain, by_controller in results.items():
-        for controller, result in by_controller.items():
-            cells = " | ".join(f"{d.ratio:.2f}" for d in result.directions)
+        for controller, ratios in by_controller.items():
+            cells = " | ".join(f"{r:.2f}" for r in ratios)
             lines.append(f"| {terrain} | {controller} | {cells} |")
     atomic_write_text(out_dir / "ratios.md", "\n".join(lines) + "\n")
     print(out_dir / "ratios.md")
@@ -122,6 +148,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--resume", action="store_true", help="continue interrupted sweeps from their journals"
     )
+    parser.add_argument(
+        "--from",
+        dest="from_dir",
+        type=Path,
+        default=None,
+        help="draw from finished sweeps in DIR/<terrain>-<controller>/stress.json; run nothing",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -138,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             args.out,
             args.resume,
             not args.no_progress,
+            args.from_dir,
         )
     except SurenaError as exc:
         print(f"surena_sim.docs_maps: {exc}", file=sys.stderr)

@@ -313,6 +313,26 @@ def upper_body_inertia(
     )
 
 
+def upper_body_sag_m(
+    model: mujoco.MjModel, data: mujoco.MjData | None = None, robot: RobotDescription | None = None
+) -> float:
+    """How far the whole-body CoM sinks per unit of ``1 - cos(tilt)`` of the upper body, in [m].
+
+    The upper body (the subtree of the robot's upper-body root, ``surena3``: ``waist_yaw_link``, 33 of its
+    98 kg) tilted by ``tilt`` about its root's origin with the legs and pelvis unmoved lowers the CoM by
+    ``m_upper h / m (1 - cos tilt)``, ``h`` the height of its CoM above that origin (at ``data``, default
+    the standing key): ``surena3`` 0.106 m, so 4 cm at a 0.9 rad lean. The whole-body layer lets the CoM
+    height sink so much (:attr:`surena_sim.wholebody.WholeBodyGains.com_height_sag_m`) instead of
+    straightening the legs to hold it while the hip strategy leans the trunk.
+    """
+    robot = _S3 if robot is None else robot
+    data = stand_data(model, robot) if data is None else data
+    upper = model.body(robot.upper_body_root).id
+    total = float(model.body_subtreemass[model.body(robot.root_body).id])
+    height = float(data.subtree_com[upper][2] - data.xpos[upper][2])
+    return float(model.body_subtreemass[upper]) * max(height, 0.0) / total
+
+
 @dataclass(frozen=True)
 class ModelFacts:
     """Facts of the robot model as built, for the parameter table and the tests.

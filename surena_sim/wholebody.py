@@ -18,7 +18,8 @@ Every control tick (1 kHz by default) it
      polygon); on one foot, the lifted sole above the floor and the lifted leg clear of the stance leg
      (:mod:`surena_sim.leg_clearance`: the legs collide in the simulation);
    - cost: the centroidal wrench from the balance command (the ground reaction force pointing from the CMP
-     to the CoM with the CoM height held by a PD, and an angular-momentum rate equal to the commanded
+     to the CoM with the CoM height held by a PD, its reference sinking with the torso's lean in double
+     support, and an angular-momentum rate equal to the commanded
      flywheel torque, ``Hdot_z`` damping the yaw momentum), the free rotations
      of a line / point stance foot held at their start, a tiny torso-upright task, posture regularisation,
      and a flywheel-consistency task: the torso's angular acceleration about x, y equal to ``Hdot_ref / I``
@@ -76,6 +77,14 @@ class WholeBodyGains:
         w_force_xy, w_force_z: weight of the horizontal / vertical ground-reaction-force task, per [N^2].
         w_torque_xy, w_torque_z: weight of the centroidal-moment task about x, y / z, per [(N m)^2].
         com_height_kp, com_height_kd: CoM height PD, in [1/s^2] and [1/s].
+        com_height_sag_m: the CoM height reference sinks by ``com_height_sag_m (1 - cos tilt)`` with the
+            torso's tilt from upright, in [m]; ``None`` (the default): set by the plant, in double support
+            the robot's own figure, :func:`surena_sim.robot.upper_body_sag_m` (the sink of its CoM when
+            its upper body leans about the waist), on one foot 0; 0: the start height always. Held at the
+            start height in double support, the legs straighten while the hip strategy leans the trunk,
+            reach the knees' bent floor (``knee_min_flex_rad``) and the lean stops making momentum (the
+            floor's forward and diagonal pushes fell so). On one foot the stance knee has no such floor,
+            and the sinking CoM lost pushes on the rock that the start height recovers (90, 180 and 270 deg).
         yaw_momentum_kd: ``Hdot_z = -kd H_z``, in [1/s].
         w_swing: weight of holding the lifted foot at its start pose in the world, per [(m/s^2)^2]; 0 (the
             default) drops the task: the lifted leg then keeps its joint posture relative to the pelvis and
@@ -129,6 +138,7 @@ class WholeBodyGains:
     w_torque_z: float = 0.1
     com_height_kp: float = 100.0
     com_height_kd: float = 20.0
+    com_height_sag_m: float | None = None
     yaw_momentum_kd: float = 5.0
     w_swing: float = 0.0
     swing_kp: float = 400.0
@@ -640,9 +650,12 @@ class WholeBodyQpBuilder:
 
         # ---- cost on the forces: centroidal wrench
         cz = float(com[2])
+        z_ref = float(targets.frame_position["com"][2])
+        if g.com_height_sag_m:
+            z_ref -= g.com_height_sag_m * (1.0 - float(terms.frame_rotation["torso"][2, 2]))
         fz_des = self.mass * (
             GRAVITY_MPS2
-            + g.com_height_kp * (float(targets.frame_position["com"][2]) - cz)
+            + g.com_height_kp * (z_ref - cz)
             - g.com_height_kd * float(terms.com_velocity_in_world[2])
         )
         fz_des = max(fz_des, 0.1 * self.mass * GRAVITY_MPS2)

@@ -163,6 +163,15 @@ def _closed_loop(scenario: str, overrides: list[str], noise: CentroidalNoise | N
     return rows, summarize(sc, sc.controller.name, plant.name, rec)
 
 
+def _only_the_short_end_fails(summary: dict) -> None:
+    """A run cut short after the push: every check holds but the torso's end-state tilt (on the rock the upper
+    body is back below 0.1 rad 3.6 s after the push, `cp_mpc`'s point-support momentum weight) and the
+    duration (a short run is not judged)."""
+    cut_short = {"full_duration", "final_torso_tilt"}
+    failed = [name for name, ok in summary["checks"].items() if not ok and name not in cut_short]
+    assert not failed, summary["failure"]
+
+
 def test_ft_momentum_rate_matches_pinocchio_on_the_simulated_state_through_a_paper_push() -> None:
     """The oracle run of paper-rock (MuJoCo's state, Pinocchio's momentum on it, noise-free F/T): the F/T
     ground reaction plus weight plus the push is the finite difference of the linear momentum within 1 N,
@@ -172,7 +181,7 @@ def test_ft_momentum_rate_matches_pinocchio_on_the_simulated_state_through_a_pap
     rows, summary = _closed_loop(
         "paper-rock", ['estimator.name="ground_truth"', "duration=3.0", "sim.allow_short=true"]
     )
-    assert summary["failed_check"] == "full_duration", summary["failure"]  # short: only not judged
+    _only_the_short_end_fails(summary)
     t = np.array([r[0] for r in rows])
     p = np.array([r[3] for r in rows])
     h = np.array([r[4] for r in rows])
@@ -190,20 +199,23 @@ def test_ft_momentum_rate_matches_pinocchio_on_the_simulated_state_through_a_pap
 
 def test_noise_free_sensors_fused_estimate_tracks_the_truth_on_quiet_stance_and_a_paper_push() -> None:
     """Ideal sensors on paper-rock with the default tuning (the F/T path carries the velocity; the kinematic
-    velocity is trusted to 0.03 m/s only): no check fails in the 3.5 s run; the CoM velocity is within
-    6.5 mm/s of the truth over the push (the push is learned from the kinematics, measured 5.0) and within
-    0.5 mm/s before it and after 2.25 s (measured 0.23 before, 0.37 after; at 2.0 s 0.51 since the MPC's CP
-    weight brings the CP back faster, with the body still accelerating there); the angular momentum within
-    0.06 N m s throughout (measured 0.036)."""
+    velocity is trusted to 0.03 m/s only): no check fails in the 3.5 s run but the end-state tilt; the CoM
+    velocity is within 6.5 mm/s of the truth over the push (the push is learned from the kinematics,
+    measured 5.0) and within 0.5 mm/s before it and after 2.25 s (measured 0.23 before, 0.37 after; at 2.0 s
+    0.51 since the MPC's CP weight brings the CP back faster, with the body still accelerating there); the
+    angular momentum within
+    0.07 N m s throughout (measured 0.036 while the torso's return took 1.75 s, 0.064 since the point-support
+    momentum weight slowed it to 3.6 s: the error grows with the upper body's motion, the estimator is the
+    same)."""
     rows, summary = _closed_loop("paper-rock", ["duration=3.5", "sim.allow_short=true"], CentroidalNoise())
-    assert summary["failed_check"] == "full_duration", summary["failure"]  # short: only not judged
+    _only_the_short_end_fails(summary)
     t = np.array([r[0] for r in rows])
     ev = np.array([np.linalg.norm(r[1]) for r in rows])
     eh = np.array([np.linalg.norm(r[2]) for r in rows])
     quiet = (t < 1.0) | (t > 2.25)
     assert ev[quiet].max() < 5e-4, ev[quiet].max()
     assert ev.max() < 6.5e-3, ev.max()
-    assert eh.max() < 0.06, eh.max()
+    assert eh.max() < 0.07, eh.max()
 
 
 def test_centroidal_key_round_trips_and_bad_values_are_one_line() -> None:

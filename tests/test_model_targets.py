@@ -206,3 +206,23 @@ def test_robot_params_from_model(model):
     assert p.flywheel_inertia_kgm2 == pytest.approx(tuple(ine.total_kgm2[:2]))
     assert p.torque_limit_Nm == 190.0
     assert p.gravity_mps2 == pytest.approx(9.81)
+
+
+def test_upper_body_sag_against_a_tilted_waist(model, stand):
+    """``upper_body_sag_m`` against MuJoCo: pitching the waist by +-theta (about the upper body's root, whose
+    origin is on the waist axes) lowers the whole-body CoM by ``sag (1 - cos theta)`` on average (the
+    CoM's small fore-aft offset from the axis adds +-sin theta terms that cancel)."""
+    sag = rb.upper_body_sag_m(model)
+    assert sag == pytest.approx(33.0 * 0.313 / 98.0, rel=0.02)  # 33 kg upper body, CoM 0.31 m up
+    z0 = stand.subtree_com[1][2]
+    waist = model.joint("waist_pitch")
+    for theta in (0.3, 0.7):
+        drops = []
+        for sign in (1.0, -1.0):
+            d = mujoco.MjData(model)
+            d.qpos[:] = stand.qpos
+            d.qpos[waist.qposadr[0]] = sign * theta
+            mujoco.mj_kinematics(model, d)
+            mujoco.mj_comPos(model, d)
+            drops.append(z0 - d.subtree_com[1][2])
+        assert np.mean(drops) == pytest.approx(sag * (1.0 - np.cos(theta)), rel=1e-6)

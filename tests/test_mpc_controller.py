@@ -42,7 +42,7 @@ def test_is_a_balance_controller_with_frozen_params():
     with pytest.raises(AttributeError):
         ctl.params.step = 0.1
     assert ctl.params.step == 0.05 and ctl.params.horizon == 1.5 and ctl.limits.torque_Nm == (190.0, 190.0)
-    assert ctl.params.w_torque_rate is None and ctl.params.w_cp == (1e5, 1e5)
+    assert ctl.params.w_torque_rate is None and ctl.params.w_cp == (1e6, 1e6)
     assert ctl.params.torque_rate_weights(ctl.robot) == pytest.approx((1.0, 0.1))  # Table I's 98 kg
     assert len(ctl.steps_s) == 30 and ctl.steps_s.sum() == pytest.approx(1.5)
 
@@ -166,3 +166,44 @@ def test_unset_torque_rate_weights_scale_with_the_robot_mass_and_given_ones_do_n
     given = CpMpcController({"w_torque_rate": [2.0, 0.5]}, ROBOT).params
     assert given.torque_rate_weights(light) == (2.0, 0.5) and given.torque_rate_weights(ROBOT) == (2.0, 0.5)
     assert CpMpcController({"paper": True}, ROBOT).params.torque_rate_weights(light) == (3.0, 1.0)
+
+
+def _plan_from_the_stranded_state(w_cp: float) -> np.ndarray:
+    """The CP planned from a state the full body reached on the floor (135 deg, 1560 N): the CP 4 mm inside
+    the usable heel edge, the torso 0.30 rad back with -0.62 N m s of momentum, the CoP on that edge."""
+    ctl = CpMpcController({"w_cp": [w_cp, w_cp]}, ROBOT)
+    ax = ctl.axes[0]
+    x0 = np.array([-0.118, -0.1174, -0.1218, 2.41, 0.0, -0.62, -0.3035])  # c, xi, p, tau, f, H, theta
+    lo, hi = -0.1218, 0.1163
+    data = ax.qp.build(
+        x0, 0.0, (lo, hi), torque_Nm=190.0, angle_rad=(1.46, 1.46), terminal_cop_bounds=(lo + 0.02, hi - 0.02)
+    )
+    result = ax.workspace.solve(data)
+    assert result.ok
+    return ax.qp.unscale(result.z, x0).states[:, 1]
+
+
+def test_a_cp_stranded_on_the_usable_edge_is_planned_back_inside():
+    """With the default CP weight (1e6) the plan moves the stranded CP inward from its first step and ends
+    it 8 cm inside; with the former 1e5 the flywheel's angle cost (3e5 / rad^2 at 0.3 rad) wins: the plan
+    returns the torso first and takes the CP past the usable edge, and since the body did not return the
+    torso as planned every re-solve planned the same (the floor's 135 / 225 deg pushes ended so)."""
+    assert CpMpcController({}, ROBOT).params.w_cp == (1e6, 1e6)
+    xi = _plan_from_the_stranded_state(1e6)
+    assert np.all(np.diff(xi) > -1e-5) and xi[-1] > -0.04
+    former = _plan_from_the_stranded_state(1e5)
+    assert former.min() < -0.1218 - 1e-3
+
+
+def test_the_momentum_weights_follow_the_support_kind():
+    """On a point support (the rock) the plan weighs the flywheel momentum with ``w_flywheel_momentum_point``,
+    on a line or area support with ``w_flywheel_momentum``; the choice is made at ``reset``."""
+    ctl = CpMpcController({"w_flywheel_momentum": [300.0, 100.0]}, ROBOT)
+    assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == [300.0, 100.0]
+    ctl.reset(estimate(support=ROCK))
+    assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == [300.0, 1000.0]
+    ctl.step(estimate(t=0.0, support=ROCK))  # the rebuilt axes solve
+    assert ctl.n_solves == 1 and ctl.n_failures == 0
+    sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
+    ctl.reset(estimate(com=(0.0, -0.1), support=sole))
+    assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == [300.0, 100.0]

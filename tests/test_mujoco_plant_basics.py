@@ -181,3 +181,16 @@ def test_knees_kept_bent_in_double_support_only() -> None:
                 else m.jnt_range[joint.id][0] + gains.limit_margin_rad
             )
             assert lower == pytest.approx(want)
+
+
+def test_com_height_sags_with_the_lean_in_double_support_only() -> None:
+    """The plant gives the whole-body layer the robot's own CoM sag in double support and none on one foot;
+    the layer's vertical-force target then asks for ``m (g + kp (z0 - sag (1 - cos tilt) - z))``."""
+    from surena_sim import robot as rb
+
+    both = MujocoPlant(_scenario("floor", "both"))
+    sag = rb.upper_body_sag_m(both.scene.robot_model, robot=both.robot_description)
+    assert both.wbc.gains.com_height_sag_m == pytest.approx(sag)
+    assert 0.05 < sag < 0.2
+    one = MujocoPlant(_scenario("floor", "right"))
+    assert one.wbc.gains.com_height_sag_m == 0.0

@@ -75,3 +75,33 @@ def test_docs_maps_regenerates_figures_and_ratios(tmp_path) -> None:
     assert ankle == "| rock | ankle_cp | 0.00 | 0.00 |"  # the CoP cannot move on a point
     for name in ("cp_cmp", "ankle_cp"):
         assert (tmp_path / "runs" / "lipm" / f"rock-{name}" / "stress.csv").exists()
+    # --from draws the same table from the finished sweeps and runs nothing
+    code = docs_maps.main(
+        [
+            *("--plant", "lipm", "--terrains", "rock", "--controllers", "cp_cmp,ankle_cp"),
+            *(
+                "--directions",
+                "2",
+                "--from",
+                str(tmp_path / "runs" / "lipm"),
+                "--out",
+                str(tmp_path / "again"),
+            ),
+        ]
+    )
+    assert code == 0
+    table = [line for line in ratios.splitlines() if line.startswith("| rock |")]
+    again = (tmp_path / "again" / "ratios.md").read_text()
+    assert [line for line in again.splitlines() if line.startswith("| rock |")] == table
+    assert "drawn from" in again and "runs simulated" not in again
+    # a sweep of another shape is a one-line error, exit 2
+    assert (
+        docs_maps.main(
+            [
+                *("--plant", "lipm", "--terrains", "rock", "--controllers", "cp_cmp", "--directions", "8"),
+                *("--from", str(tmp_path / "runs" / "lipm"), "--out", str(tmp_path / "bad")),
+            ]
+        )
+        == 2
+    )
+    assert not (tmp_path / "bad").exists()

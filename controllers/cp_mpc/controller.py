@@ -90,7 +90,7 @@ PUSH_EVENT_GAP_S = 0.1
 PAPER_W_CP = (1.0, 1.0)
 PAPER_W_TORQUE_RATE = (3.0, 1.0)
 """Table I's CP and torque-rate weights (``alpha_1 / alpha_5``, ``alpha_2 / alpha_6``), SI."""
-DEFAULT_W_CP = (1e5, 1e5)
+DEFAULT_W_CP = (1e6, 1e6)
 DEFAULT_W_TORQUE_RATE = (1.0, 0.1)
 """The default formulation's CP and torque-rate weights. With Table I's, next to the flywheel-angle weights
 (3e5 / 1e5 per rad^2) a CP error of 0.1 m cost less than 1 mrad of lean and a torque rate of 1 N m/s more than
@@ -101,7 +101,11 @@ conditioning: lipm floor 1260 N settles in 2.9 s instead of 4.25 s). The sagitta
 of Table I's weight: 0.3 let the full body's pitch torque jerk enough to roll the stance foot on the beam
 (lumber 22.5 deg, 900 N: foot tilt 0.1 rad; 1 and 3 recover it), and 3 left the torso tilted after a forward
 push on the rock (740 N). The torque-rate weights are for Table I's mass;
-:meth:`CpMpcParams.torque_rate_weights` scales them to the robot's."""
+:meth:`CpMpcParams.torque_rate_weights` scales them to the robot's. The CP weight was 1e5 until the twelfth
+session: with it, a CP that the full body left 4 mm inside the usable heel edge with the torso 0.3 rad back
+stayed there (the floor's 135 / 225 deg pushes ended 0.117 m off): the plan returned the torso first (its
+angle cost 3e5 / rad^2) and took the CP past the edge meanwhile, the body did not return the torso as
+planned, and every re-solve planned the same; 1e6 plans the CP back inward from the first step."""
 
 
 @dataclass
@@ -185,7 +189,7 @@ class CpMpcParams:
             edge). A CP captured on the edge with the flywheel at its angle limit is stuck: the CoP cannot
             drive it back and returning the flywheel pushes it out; ending the horizon inside costs almost
             nothing now (``exp(-omega T)`` of the margin) and keeps the way back open. Not in paper mode.
-        w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2]; default ``DEFAULT_W_CP`` (1e5), with
+        w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2]; default ``DEFAULT_W_CP`` (1e6), with
             ``paper = true`` Table I's 1.
         w_torque_rate: ``Hddot`` weight ``alpha_2 / alpha_6``, in [1/(N m/s)^2]; unset:
             ``DEFAULT_W_TORQUE_RATE`` (1 sagittal, 0.1 lateral) scaled by the robot's mass (see
@@ -194,11 +198,15 @@ class CpMpcParams:
         w_torque: ``Hdot`` weight ``alpha_4 / alpha_8``.
         w_cop: CoP offset from the support centre, in [1/m^2] (not in the paper, 0 in paper mode): with the
             Table I weights the CoP path is almost free (``alpha_3 = 1e-6``), the condensed Hessian nearly
-            singular and two solvers return CoP plans centimetres apart; this weight (the CP's: much
-            smaller ones leave ProxQP's cold solves needing thousands of iterations) makes the plan unique
-            and ProxQP's warm starts fast.
+            singular and two solvers return CoP plans centimetres apart; this weight (1e5, the CP's until
+            that went to 1e6; much smaller ones leave ProxQP's cold solves needing thousands of iterations)
+            makes the plan unique and ProxQP's warm starts fast.
         w_flywheel_angle: flywheel-angle weight, in [1/rad^2] (default formulation only).
         w_flywheel_momentum: flywheel-momentum weight, in [1/(N m s)^2] (default formulation only).
+        w_flywheel_momentum_point: the same on a point support (the rock, ``SupportPolygon.kind ==
+            "point"`` at ``reset``): there the CoP cannot help to stop the upper body's return, only the
+            momentum's cost damps it (the lateral 1000: rock 112.5 deg 333 -> 413 N; on the beam it cost
+            22.5 / 157.5 deg 1195 / 1037 -> 950 N, so line and area supports keep ``w_flywheel_momentum``).
         flywheel_rate_residual: the torso's measured tilt rate less the model's ``H / I`` (the momentum
             the other links carry) is predicted to decay over this time constant, in [s], and the angle it
             adds enters the plan (0, the default: the model's ``theta_dot = H / I`` alone; 0.3 s made the
@@ -239,6 +247,7 @@ class CpMpcParams:
     w_cop: tuple[float, float] = (1e5, 1e5)
     w_flywheel_angle: tuple[float, float] = (3e5, 1e5)
     w_flywheel_momentum: tuple[float, float] = (300.0, 100.0)
+    w_flywheel_momentum_point: tuple[float, float] = (300.0, 1000.0)
     flywheel_rate_residual: float = 0.0
     w_terminal: float = 1e10
     w_angle_slack: float = 1e10
@@ -302,6 +311,7 @@ class CpMpcParams:
             "w_cop",
             "w_flywheel_angle",
             "w_flywheel_momentum",
+            "w_flywheel_momentum_point",
         ):
             if min(getattr(self, name)) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
@@ -400,14 +410,25 @@ class CpMpcController(BalanceController):
         self._split_cache: dict[tuple[int, bytes], float] = {}
         self.push_event = PushEvent(p.push_resolve_threshold)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
-        self.axes: list[_AxisSolver] = []
+        self._inertia = inertia
+        self._momentum_weights = p.w_flywheel_momentum
+        self.axes: list[_AxisSolver] = self._make_axes(self._momentum_weights)
+        self.record_qps = False
+        self.recorded_qps: list[tuple[int, QpData]] = []
+        self._reset_counters()
+
+    def _make_axes(self, momentum_weights: tuple[float, float]) -> list[_AxisSolver]:
+        """Build both axes' models, QPs and workspaces with these flywheel-momentum weights."""
+        p: CpMpcParams = self.params
+        robot = self.robot
+        axes: list[_AxisSolver] = []
         torque_rate = p.torque_rate_weights(robot)
         for i in range(2):
             model = AxisModel(
                 omega_radps=robot.omega_radps,
                 mass_kg=robot.mass_kg,
                 gravity_mps2=robot.gravity_mps2,
-                inertia_kgm2=float(inertia[i]),
+                inertia_kgm2=float(self._inertia[i]),
                 with_flywheel=self.with_flywheel,
                 push_model=self.push_model,
                 push_decay_s=p.push_decay,
@@ -419,7 +440,7 @@ class CpMpcController(BalanceController):
                 cop_rate=p.w_cop_rate[i],
                 torque=p.w_torque[i],
                 flywheel_angle=p.w_flywheel_angle[i],
-                flywheel_momentum=p.w_flywheel_momentum[i],
+                flywheel_momentum=momentum_weights[i],
                 cop=0.0 if p.paper else p.w_cop[i],
                 terminal=p.w_terminal,
                 angle_slack=p.w_angle_slack,
@@ -437,10 +458,8 @@ class CpMpcController(BalanceController):
                 angle_stride=p.flywheel_angle_stride,
             )
             workspace = ProxQpWorkspace(qp.n_z, qp.n_eq, qp.n_in, eps_abs=p.eps_abs, max_iter=p.max_iter)
-            self.axes.append(_AxisSolver(i, model, prediction, qp, workspace))
-        self.record_qps = False
-        self.recorded_qps: list[tuple[int, QpData]] = []
-        self._reset_counters()
+            axes.append(_AxisSolver(i, model, prediction, qp, workspace))
+        return axes
 
     def _axis_limits(
         self, direction: np.ndarray | None, support: SupportPolygon | None = None
@@ -486,6 +505,12 @@ class CpMpcController(BalanceController):
         """Start a run: the CoP state at the measured CoP (inside the polygon), no torque, no plan."""
         self._reset_counters()
         self._axis_torque, self._axis_angle = self._axis_limits(None)
+        p: CpMpcParams = self.params
+        point = estimate.support is not None and estimate.support.kind == "point"
+        momentum = p.w_flywheel_momentum_point if point else p.w_flywheel_momentum
+        if tuple(momentum) != tuple(self._momentum_weights):
+            self._momentum_weights = momentum
+            self.axes = self._make_axes(momentum)
         self.push_event.reset()
         self.estimator.reset(estimate)
         self._cop = self.usable_support(estimate.support).closest_point(np.asarray(estimate.cop_in_world)[:2])

@@ -340,6 +340,9 @@ class MujocoPlant:
         for name in robot.leg_joints:
             legs[m.joint(name).dofadr[0] - 6] = True
         gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
+        if gains.com_height_sag_m is None:  # in double support only (see WholeBodyGains)
+            sag = 0.0 if self.scene.swing_sides else rb.upper_body_sag_m(self.scene.robot_model, robot=robot)
+            gains = dataclasses.replace(gains, com_height_sag_m=sag)
         knee_floor = gains.knee_min_flex_single_rad if self.scene.swing_sides else gains.knee_min_flex_rad
         for side in self.scene.stance_sides:
             joint = m.joint(robot.leg(side).knee)
