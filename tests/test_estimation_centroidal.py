@@ -203,10 +203,9 @@ def test_noise_free_sensors_fused_estimate_tracks_the_truth_on_quiet_stance_and_
     velocity is within 6.5 mm/s of the truth over the push (the push is learned from the kinematics,
     measured 5.0) and within 0.5 mm/s before it and after 2.25 s (measured 0.23 before, 0.37 after; at 2.0 s
     0.51 since the MPC's CP weight brings the CP back faster, with the body still accelerating there); the
-    angular momentum within
-    0.07 N m s throughout (measured 0.036 while the torso's return took 1.75 s, 0.064 since the point-support
-    momentum weight slowed it to 3.6 s: the error grows with the upper body's motion, the estimator is the
-    same)."""
+    angular momentum within 0.07 N m s throughout (measured 0.036 while the torso's return took 1.75 s, 0.064
+    since the point-support momentum weight slowed it to 3.6 s: the error grows with the upper body's motion,
+    the estimator is the same)."""
     rows, summary = _closed_loop("paper-rock", ["duration=3.5", "sim.allow_short=true"], CentroidalNoise())
     _only_the_short_end_fails(summary)
     t = np.array([r[0] for r in rows])

@@ -402,17 +402,13 @@ class CpMpcController(BalanceController):
         self._residual_gain_s = tr * -np.expm1(-self.knot_times_s[1:] / tr) if tr > 0 else None
         self.normal_force_N = robot.weight_N
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
-        # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
-        inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
         self.limits = p.flywheel_limits(robot)
         self.usable_support = SupportInset(p.support_margin)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
         self._split_cache: dict[tuple[int, bytes], float] = {}
         self.push_event = PushEvent(p.push_resolve_threshold)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
-        self._inertia = inertia
-        self._momentum_weights = p.w_flywheel_momentum
-        self.axes: list[_AxisSolver] = self._make_axes(self._momentum_weights)
+        self.axes: list[_AxisSolver] = self._make_axes(p.w_flywheel_momentum)
         self.record_qps = False
         self.recorded_qps: list[tuple[int, QpData]] = []
         self._reset_counters()
@@ -423,12 +419,14 @@ class CpMpcController(BalanceController):
         robot = self.robot
         axes: list[_AxisSolver] = []
         torque_rate = p.torque_rate_weights(robot)
+        # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
+        inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
         for i in range(2):
             model = AxisModel(
                 omega_radps=robot.omega_radps,
                 mass_kg=robot.mass_kg,
                 gravity_mps2=robot.gravity_mps2,
-                inertia_kgm2=float(self._inertia[i]),
+                inertia_kgm2=float(inertia[i]),
                 with_flywheel=self.with_flywheel,
                 push_model=self.push_model,
                 push_decay_s=p.push_decay,
@@ -506,10 +504,8 @@ class CpMpcController(BalanceController):
         self._reset_counters()
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         p: CpMpcParams = self.params
-        point = estimate.support is not None and estimate.support.kind == "point"
-        momentum = p.w_flywheel_momentum_point if point else p.w_flywheel_momentum
-        if tuple(momentum) != tuple(self._momentum_weights):
-            self._momentum_weights = momentum
+        momentum = p.w_flywheel_momentum_point if estimate.support.kind == "point" else p.w_flywheel_momentum
+        if tuple(momentum) != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes):
             self.axes = self._make_axes(momentum)
         self.push_event.reset()
         self.estimator.reset(estimate)
