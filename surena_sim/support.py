@@ -205,6 +205,14 @@ DEFAULT_SUPPORT_MARGIN_M = 0.01
 tips the foot; the whole-body layer's contact points lie as far inside the sole edges)."""
 
 
+DEFAULT_SUPPORT_MARGIN_FRACTION = 0.4
+"""The largest fraction of an edge's distance from the centre the built-in controllers' inset takes: a 2 cm
+beam keeps its middle 1.2 cm (0.5, the middle half, until the thirteenth session: with it the ``lipm``
+plant's beam map stayed at 0.88-0.89 of the bound, 0.90 with 0.4; 0.25 gave 0.91 there, but the full body's
+stance foot then tilted past 0.1 rad at smaller sideways pushes: lumber map mean 0.919 -> 0.884, with 0.4
+0.915). A sole (7.5 cm from its centre across) loses the full 1 cm margin."""
+
+
 class SupportInset:
     """A controller's view of the support: the footprint inset by a margin (:meth:`SupportPolygon.inset`).
 
@@ -212,13 +220,22 @@ class SupportInset:
 
     Args:
         margin_m: the safety margin, in [m] (>= 0).
+        max_fraction: the largest fraction of an edge's distance from the centre the margin takes, in (0, 1)
+            (a narrow beam keeps ``1 - max_fraction`` of its width).
 
     """
 
-    def __init__(self, margin_m: float = DEFAULT_SUPPORT_MARGIN_M) -> None:
+    def __init__(
+        self,
+        margin_m: float = DEFAULT_SUPPORT_MARGIN_M,
+        max_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION,
+    ) -> None:
         if not margin_m >= 0:
             raise ValueError(f"support_margin must be >= 0, got {margin_m}")
+        if not 0 < max_fraction < 1:
+            raise ValueError(f"support_margin_fraction must be in (0, 1), got {max_fraction}")
         self.margin_m = float(margin_m)
+        self.max_fraction = float(max_fraction)
         self._footprint: SupportPolygon | None = None
         self._usable: SupportPolygon | None = None
 
@@ -226,7 +243,7 @@ class SupportInset:
         """Return the usable region of ``footprint``."""
         if footprint is not self._footprint:
             self._footprint = footprint
-            self._usable = footprint.inset(self.margin_m)
+            self._usable = footprint.inset(self.margin_m, self.max_fraction)
         return self._usable
 
 

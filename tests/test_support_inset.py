@@ -20,6 +20,19 @@ def test_thin_strip_keeps_its_middle_half_across():
     np.testing.assert_allclose(hi, [0.115, 0.205], atol=1e-12)
 
 
+def test_the_controllers_view_keeps_six_tenths_of_a_thin_strip_across():
+    # the controllers' default: the inset takes at most 0.4 of an edge's distance from the centre
+    strip = SupportPolygon.rectangle(np.array([0.0, 0.2]), 0.25, 0.02)
+    lo, hi = SupportInset(0.01)(strip).bounds()
+    np.testing.assert_allclose(lo, [-0.115, 0.194], atol=1e-12)
+    np.testing.assert_allclose(hi, [0.115, 0.206], atol=1e-12)
+    lo, hi = SupportInset(0.01, max_fraction=0.5)(strip).bounds()
+    np.testing.assert_allclose([lo[1], hi[1]], [0.195, 0.205], atol=1e-12)
+    for bad in (0.0, 1.0, -0.1):
+        with pytest.raises(ValueError, match="support_margin_fraction"):
+            SupportInset(0.01, max_fraction=bad)
+
+
 def test_point_line_and_zero_margin():
     point = SupportPolygon.from_points(np.array([[0.1, 0.2]]))
     assert point.inset(0.05) is point

@@ -20,9 +20,9 @@ Formulations:
   unique (the Table I cost leaves the CoP path almost free); the plan's last CoP keeps
   ``terminal_cop_margin`` inside the usable support; the CP and torque-rate weights are this package's, not
   Table I's (``DEFAULT_W_CP``, ``DEFAULT_W_TORQUE_RATE``). On the lipm plant it recovers 0.05 s pushes up to
-  0.93-0.945 of the analytic bound on the rock (point contact), 0.88-0.90 on the beam and the floor, where
-  the support's 1 cm safety inset costs most of the rest (the paper's terminal equalities with 0.05 s steps
-  and the push over one step: ~0.81-0.83 on the rock).
+  0.945-0.95 of the analytic bound on the rock (point contact), 0.90-0.92 on the beam and the floor, where
+  the support's safety inset costs most of the rest (the paper's terminal equalities with 0.05 s steps and
+  the push over one step: ~0.81-0.83 on the rock).
 - ``paper = true``: the paper's formulation: no flywheel states or angle limits, uniform steps of ``step``
   (0.05 s), terminal equalities ``xi_N = c_N = p_N = xi_ref``, ``Hdot_N = 0`` (softened only by heavily
   weighted slacks, to stay solvable), the push held over the first step only (the paper's ``mu``), no
@@ -77,7 +77,12 @@ from surena_sim.disturbance import PushEstimator
 from surena_sim.flywheel import MIN_SPLIT_RAD, SHAPES, FlywheelLimits
 from surena_sim.state import RobotParams, StateEstimate
 from surena_sim.stress.bound import best_split
-from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset, SupportPolygon
+from surena_sim.support import (
+    DEFAULT_SUPPORT_MARGIN_FRACTION,
+    DEFAULT_SUPPORT_MARGIN_M,
+    SupportInset,
+    SupportPolygon,
+)
 
 _LOG = logging.getLogger(__name__)
 
@@ -169,8 +174,14 @@ class CpMpcParams:
         step: nominal step ``T``, in [s]; ``N = round(horizon / step)``.
         horizon: prediction horizon, in [s].
         first_step: first step of the geometrically growing steps, in [s] (``= step`` for uniform steps).
+            The torque is a state that the plan ramps to its first knot, so this is the hip strategy's
+            reaction time: 0.005 s (0.01 until the thirteenth session) lifts every ``lipm`` direction by
+            1-1.5 % (rock 90 deg 460 -> 464 N, floor 0 deg 1288 -> 1307 N); 0.002 s adds little more.
         support_margin: safety inset of the support footprint the plan keeps the CoP in, in [m]
-            (``SupportPolygon.inset``: 1 cm inside a sole's edges, the middle half of a 2 cm beam).
+            (``SupportPolygon.inset``: 1 cm inside a sole's edges).
+        support_margin_fraction: the inset takes at most this fraction of an edge's distance from the
+            support's centre (default ``DEFAULT_SUPPORT_MARGIN_FRACTION``, 0.4: 1.2 cm of a 2 cm beam are
+            used, where the whole-body layer's contact points lie, ``surena_sim.terrains.lumber``).
         torque_limit: ``|Hdot|`` bound, the same on both axes, in [N m] (0 disables the hip strategy);
             default: the robot's per-axis limits (``robot.flywheel``, derived from its motors, 190 N m cap).
         flywheel_angle_limit: ``|theta|`` bound, the same on both axes, in [rad] (default formulation only);
@@ -231,8 +242,9 @@ class CpMpcParams:
     resolve_period: float = 0.01
     step: float = 0.05
     horizon: float = 1.5
-    first_step: float = 0.01
+    first_step: float = 0.005
     support_margin: float = DEFAULT_SUPPORT_MARGIN_M
+    support_margin_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION
     torque_limit: float | None = None
     flywheel_angle_limit: float | None = None
     torque_limit_shape: str | None = None
@@ -287,6 +299,8 @@ class CpMpcParams:
             raise ValueError(f"flywheel_angle_limit must be > 0, got {self.flywheel_angle_limit}")
         if self.support_margin < 0:
             raise ValueError(f"support_margin must be >= 0, got {self.support_margin}")
+        if not 0 < self.support_margin_fraction < 1:
+            raise ValueError(f"support_margin_fraction must be in (0, 1), got {self.support_margin_fraction}")
         if self.torque_limit is not None and self.torque_limit < 0:
             raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
         for name in ("torque_limit_shape", "angle_limit_shape"):
@@ -403,7 +417,7 @@ class CpMpcController(BalanceController):
         self.normal_force_N = robot.weight_N
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
         self.limits = p.flywheel_limits(robot)
-        self.usable_support = SupportInset(p.support_margin)
+        self.usable_support = SupportInset(p.support_margin, p.support_margin_fraction)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
         self._split_cache: dict[tuple[int, bytes], float] = {}
         self.push_event = PushEvent(p.push_resolve_threshold)

@@ -7,13 +7,15 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from surena_sim.support import DEFAULT_SUPPORT_MARGIN_FRACTION
 from surena_sim.terrains.base import EDGE_MARGIN_M, Terrain
 
 LINE_WIDTH_M = 0.004
 """A beam strip narrower than this is modelled as a line contact, in [m]."""
 
-STRIP_WIDTH_USED = 0.5
-"""Fraction of the beam strip's width the planned contact forces may use."""
+STRIP_WIDTH_USED = 1.0 - DEFAULT_SUPPORT_MARGIN_FRACTION
+"""Fraction of the beam strip's width the planned contact forces may use: the region the controllers' default
+inset leaves of it (:class:`surena_sim.support.SupportInset`), so the CoP they plan is one the layer makes."""
 
 
 class Lumber(Terrain):
