@@ -168,6 +168,19 @@ def test_unset_torque_rate_weights_scale_with_the_robot_mass_and_given_ones_do_n
     assert CpMpcController({"paper": True}, ROBOT).params.torque_rate_weights(light) == (3.0, 1.0)
 
 
+def test_flywheel_momentum_weights_scale_with_the_robot_mass():
+    """The momentum weights are set for Table I's 98 kg: a robot a third as heavy gets 9x, on every support,
+    in the QPs the controller builds (Table I's own mass: exactly the parameters)."""
+    light = dataclasses.replace(ROBOT, mass_kg=ROBOT.mass_kg / 3.0)
+    params = CpMpcController({}, ROBOT).params
+    assert params.flywheel_momentum_weights(ROBOT) == (300.0, 100.0)
+    assert params.flywheel_momentum_weights(ROBOT, point=True) == (300.0, 1000.0)
+    assert params.flywheel_momentum_weights(light) == pytest.approx((2700.0, 900.0))
+    assert params.flywheel_momentum_weights(light, point=True) == pytest.approx((2700.0, 9000.0))
+    ctl = CpMpcController({}, light)
+    assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == pytest.approx([2700.0, 900.0])
+
+
 def _plan_from_the_stranded_state(w_cp: float) -> np.ndarray:
     """The CP planned from a state the full body reached on the floor (135 deg, 1560 N): the CP 4 mm inside
     the usable heel edge, the torso 0.30 rad back with -0.62 N m s of momentum, the CoP on that edge."""

@@ -213,7 +213,8 @@ class CpMpcParams:
             that went to 1e6; much smaller ones leave ProxQP's cold solves needing thousands of iterations)
             makes the plan unique and ProxQP's warm starts fast.
         w_flywheel_angle: flywheel-angle weight, in [1/rad^2] (default formulation only).
-        w_flywheel_momentum: flywheel-momentum weight, in [1/(N m s)^2] (default formulation only).
+        w_flywheel_momentum: flywheel-momentum weight, in [1/(N m s)^2] (default formulation only), for
+            Table I's 98 kg (scaled to the robot's mass: :meth:`flywheel_momentum_weights`).
         w_flywheel_momentum_point: the same on a point support (the rock, ``SupportPolygon.kind ==
             "point"`` at ``reset``): there the CoP cannot help to stop the upper body's return, only the
             momentum's cost damps it (the lateral 1000: rock 112.5 deg 333 -> 413 N; on the beam it cost
@@ -286,6 +287,18 @@ class CpMpcParams:
             return PAPER_W_TORQUE_RATE
         scale = (RobotParams.table_i().mass_kg / robot.mass_kg) ** 2
         return (DEFAULT_W_TORQUE_RATE[0] * scale, DEFAULT_W_TORQUE_RATE[1] * scale)
+
+    def flywheel_momentum_weights(self, robot: RobotParams, point: bool = False) -> tuple[float, float]:
+        """Return the flywheel-momentum weights (x axis, y axis) for ``robot``, in [1/(N m s)^2].
+
+        ``w_flywheel_momentum`` (``w_flywheel_momentum_point`` on a point support) times ``(98 kg /
+        robot.mass_kg)^2``, as :meth:`torque_rate_weights`: a lighter robot's momenta are as much smaller and
+        the same weight would leave its upper body's return undamped (the Unitree G1, 33 kg, swung its torso
+        0.1-0.4 rad with a 2 s period on the rock for seconds after the scaled paper push).
+        """
+        w = self.w_flywheel_momentum_point if point else self.w_flywheel_momentum
+        scale = (RobotParams.table_i().mass_kg / robot.mass_kg) ** 2
+        return (float(w[0]) * scale, float(w[1]) * scale)
 
     def __post_init__(self) -> None:
         # unset weights: Table I's in paper mode, this package's otherwise (frozen: set through object)
@@ -422,7 +435,7 @@ class CpMpcController(BalanceController):
         self._split_cache: dict[tuple[int, bytes], float] = {}
         self.push_event = PushEvent(p.push_resolve_threshold)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
-        self.axes: list[_AxisSolver] = self._make_axes(p.w_flywheel_momentum)
+        self.axes: list[_AxisSolver] = self._make_axes(p.flywheel_momentum_weights(robot))
         self.record_qps = False
         self.recorded_qps: list[tuple[int, QpData]] = []
         self._reset_counters()
@@ -518,8 +531,8 @@ class CpMpcController(BalanceController):
         self._reset_counters()
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         p: CpMpcParams = self.params
-        momentum = p.w_flywheel_momentum_point if estimate.support.kind == "point" else p.w_flywheel_momentum
-        if tuple(momentum) != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes):
+        momentum = p.flywheel_momentum_weights(self.robot, point=estimate.support.kind == "point")
+        if momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes):
             self.axes = self._make_axes(momentum)
         self.push_event.reset()
         self.estimator.reset(estimate)
