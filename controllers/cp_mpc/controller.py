@@ -161,6 +161,14 @@ class PushEvent:
         return True
 
 
+def _table_i_mass_scale(robot: RobotParams) -> float:
+    """Return ``(98 kg / robot.mass_kg)^2``, the factor on the weights set for Table I's mass.
+
+    Torques and momenta scale with the mass, so their weights scale with its inverse square.
+    """
+    return (RobotParams.table_i().mass_kg / robot.mass_kg) ** 2
+
+
 @dataclass(frozen=True)
 class CpMpcParams:
     """Parameters of ``cp_mpc`` (scenario ``[controller.params]``); tuples are ``(x axis, y axis)`` of the CP.
@@ -285,7 +293,7 @@ class CpMpcParams:
             return (float(self.w_torque_rate[0]), float(self.w_torque_rate[1]))
         if self.paper:
             return PAPER_W_TORQUE_RATE
-        scale = (RobotParams.table_i().mass_kg / robot.mass_kg) ** 2
+        scale = _table_i_mass_scale(robot)
         return (DEFAULT_W_TORQUE_RATE[0] * scale, DEFAULT_W_TORQUE_RATE[1] * scale)
 
     def flywheel_momentum_weights(self, robot: RobotParams, point: bool = False) -> tuple[float, float]:
@@ -297,7 +305,7 @@ class CpMpcParams:
         0.1-0.4 rad with a 2 s period on the rock for seconds after the scaled paper push).
         """
         w = self.w_flywheel_momentum_point if point else self.w_flywheel_momentum
-        scale = (RobotParams.table_i().mass_kg / robot.mass_kg) ** 2
+        scale = _table_i_mass_scale(robot)
         return (float(w[0]) * scale, float(w[1]) * scale)
 
     def __post_init__(self) -> None:
