@@ -76,9 +76,10 @@ class SupportTracker:
         self._sole_of_geom = np.full(model.ngeom, -1, dtype=int)
         self._sole_of_geom[list(self._all_sole_ids)] = self._all_sole_ids
         self._last: SupportPolygon | None = None
-        #: a memo of the sole corners per ``(id(data), sole geom)`` while one state is read (``None``: off;
-        #: see :meth:`memo_corners`): the plant's estimate asks for the same corners several times a tick
-        self.corner_memo: dict[tuple[int, int], np.ndarray] | None = None
+        #: a memo of the sole corners per ``(id(data), sole geom)`` (and of the beam strip per ``(id(data),
+        #: sole geom, 1)``) while one state is read (``None``: off; set by the plant around its estimate):
+        #: the plant's estimate asks for the same corners several times a tick
+        self.corner_memo: dict[tuple[int, ...], np.ndarray] | None = None
         #: per side, whether that sole touched the terrain at the last :meth:`support_polygon` call
         self.touching: dict[str, bool] = {"left": False, "right": False}
         self._last_points = np.empty((0, 2))
@@ -125,11 +126,23 @@ class SupportTracker:
         return self._support_pos + self._support_size[0] * z_sole
 
     def beam_strip_in_world(self, data: mujoco.MjData, sole_geom_id: int) -> np.ndarray:
-        """Overlap of the sole footprint with the beam top, shape ``(k, 2)`` in [m] (empty if none)."""
+        """Overlap of the sole footprint with the beam top, shape ``(k, 2)`` in [m] (empty if none).
+
+        Memoised with the corners (:attr:`corner_memo`; do not modify the array returned).
+        """
+        memo = self.corner_memo
+        key = (id(data), int(sole_geom_id), 1)
+        if memo is not None:
+            strip = memo.get(key)
+            if strip is not None:
+                return strip
         foot = self.sole_corners_in_world(data, sole_geom_id)[:, :2]
         cx, cy = self._support_pos[:2]
         hx, hy = self._support_size[:2]
-        return clip_polygon_to_box(foot, cx - hx, cx + hx, cy - hy, cy + hy)
+        strip = clip_polygon_to_box(foot, cx - hx, cx + hx, cy - hy, cy + hy)
+        if memo is not None:
+            memo[key] = strip
+        return strip
 
     def _sole_gap(self, data: mujoco.MjData, sole_geom_id: int) -> float:
         """Height of the sole above the support, in [m] (negative when penetrating)."""
@@ -259,22 +272,25 @@ def clip_polygon_to_box(
         The clipped polygon's vertices, shape ``(k, 2)`` (``k = 0`` when they do not overlap).
 
     """
-    pts = [np.asarray(p, dtype=float) for p in polygon]
+    # on Python floats: for the four-to-eight vertices of a sole, numpy's per-element overhead dominated
+    # (the same IEEE operations in the same order, so the same result)
+    pts: list[list[float]] = np.asarray(polygon, dtype=float).reshape(-1, 2).tolist()
     for axis, bound, keep_below in ((0, x_hi, True), (0, x_lo, False), (1, y_hi, True), (1, y_lo, False)):
         if not pts:
             break
         out = []
-        for i, cur in enumerate(pts):
-            prev = pts[i - 1]
+        prev = pts[-1]
+        prev_in = prev[axis] <= bound if keep_below else prev[axis] >= bound
+        for cur in pts:
             cur_in = cur[axis] <= bound if keep_below else cur[axis] >= bound
-            prev_in = prev[axis] <= bound if keep_below else prev[axis] >= bound
             if cur_in != prev_in:
                 t = (bound - prev[axis]) / (cur[axis] - prev[axis])
-                out.append(prev + t * (cur - prev))
+                out.append([prev[0] + t * (cur[0] - prev[0]), prev[1] + t * (cur[1] - prev[1])])
             if cur_in:
                 out.append(cur)
+            prev, prev_in = cur, cur_in
         pts = out
-    return np.array(pts).reshape(-1, 2)
+    return np.array(pts, dtype=float).reshape(-1, 2)
 
 
 def small_convex_hull(points_in_world: np.ndarray) -> np.ndarray:

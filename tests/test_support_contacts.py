@@ -133,6 +133,27 @@ def test_clip_polygon_to_box():
     assert strip[:, 0].max() == pytest.approx(half_chord, abs=5e-3)
 
 
+def test_clip_polygon_to_box_matches_a_grid_count_of_the_overlap():
+    """Random rotated soles against random boxes: the clipped polygon's area against a point count."""
+    rng = np.random.default_rng(4)
+    grid = np.stack(np.meshgrid(np.linspace(-0.3, 0.3, 601), np.linspace(-0.3, 0.3, 601)), -1).reshape(-1, 2)
+    cell = (0.6 / 600) ** 2
+    for _ in range(12):
+        a = rng.uniform(0, np.pi)
+        R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        half = np.array([0.125, 0.075])
+        sole = (np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half) @ R.T + rng.uniform(-0.05, 0.05, 2)
+        x_lo, y_lo = rng.uniform(-0.2, 0.0, 2)
+        x_hi, y_hi = x_lo + rng.uniform(0.01, 0.3), y_lo + rng.uniform(0.01, 0.3)
+        clipped = clip_polygon_to_box(sole, x_lo, x_hi, y_lo, y_hi)
+        x, y = clipped[:, 0], clipped[:, 1]
+        area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) if len(clipped) else 0.0
+        local = (grid - sole.mean(axis=0)) @ R  # the grid in the sole's frame
+        inside = np.all(np.abs(local) <= half, axis=1)
+        inside &= (grid[:, 0] >= x_lo) & (grid[:, 0] <= x_hi) & (grid[:, 1] >= y_lo) & (grid[:, 1] <= y_hi)
+        assert area == pytest.approx(inside.sum() * cell, abs=2e-4)
+
+
 @pytest.mark.parametrize(
     ("terrain", "stance"), [("floor", "both"), ("floor", "left"), ("lumber", "right"), ("rock", "left")]
 )
