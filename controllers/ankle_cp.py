@@ -30,7 +30,7 @@ import numpy as np
 
 from surena_sim.controller import BalanceCommand, BalanceController
 from surena_sim.state import RobotParams, StateEstimate
-from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset, SupportPolygon
+from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset, SupportPolygon, check_inset
 
 
 def cp_reference_in_world(support: SupportPolygon) -> np.ndarray:
@@ -81,8 +81,7 @@ class AnkleCpParams:
     support_margin: float = DEFAULT_SUPPORT_MARGIN_M
 
     def __post_init__(self) -> None:
-        if self.support_margin < 0:
-            raise ValueError(f"support_margin must be >= 0, got {self.support_margin}")
+        check_inset(self.support_margin)
         if self.gain <= 0:
             raise ValueError(f"gain must be > 0, got {self.gain}")
         if self.posture_torque_limit < 0:

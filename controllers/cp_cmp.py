@@ -34,7 +34,7 @@ from surena_controllers.ankle_cp import cp_reference_in_world, flywheel_coordina
 
 from surena_sim.controller import BalanceCommand, BalanceController
 from surena_sim.state import RobotParams, StateEstimate
-from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset
+from surena_sim.support import DEFAULT_SUPPORT_MARGIN_M, SupportInset, check_inset
 
 
 @dataclass(frozen=True)
@@ -58,8 +58,7 @@ class CpCmpParams:
     support_margin: float = DEFAULT_SUPPORT_MARGIN_M
 
     def __post_init__(self) -> None:
-        if self.support_margin < 0:
-            raise ValueError(f"support_margin must be >= 0, got {self.support_margin}")
+        check_inset(self.support_margin)
         if self.torque_limit < 0:
             raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
         if self.cp_pole <= 0 or min(self.return_poles) <= 0:

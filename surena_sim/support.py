@@ -213,6 +213,18 @@ stance foot then tilted past 0.1 rad at smaller sideways pushes: lumber map mean
 0.915). A sole (7.5 cm from its centre across) loses the full 1 cm margin."""
 
 
+def check_inset(margin_m: float, max_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION) -> None:
+    """Check a safety inset: ``margin_m >= 0`` [m] and ``0 < max_fraction < 1``.
+
+    Raises ``ValueError`` naming the controllers' key (``support_margin``, ``support_margin_fraction``); the
+    controllers' parameters and :class:`SupportInset` check them the same way.
+    """
+    if not margin_m >= 0:
+        raise ValueError(f"support_margin must be >= 0, got {margin_m}")
+    if not 0 < max_fraction < 1:
+        raise ValueError(f"support_margin_fraction must be in (0, 1), got {max_fraction}")
+
+
 class SupportInset:
     """A controller's view of the support: the footprint inset by a margin (:meth:`SupportPolygon.inset`).
 
@@ -230,10 +242,7 @@ class SupportInset:
         margin_m: float = DEFAULT_SUPPORT_MARGIN_M,
         max_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION,
     ) -> None:
-        if not margin_m >= 0:
-            raise ValueError(f"support_margin must be >= 0, got {margin_m}")
-        if not 0 < max_fraction < 1:
-            raise ValueError(f"support_margin_fraction must be in (0, 1), got {max_fraction}")
+        check_inset(margin_m, max_fraction)
         self.margin_m = float(margin_m)
         self.max_fraction = float(max_fraction)
         self._footprint: SupportPolygon | None = None

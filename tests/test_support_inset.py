@@ -70,3 +70,16 @@ def test_the_controllers_view_is_cached_on_the_footprint_object():
     assert view(other) is not first
     with pytest.raises(ValueError):
         SupportInset(-1.0)
+
+
+@pytest.mark.parametrize("margin", [-0.01, float("nan")])
+def test_every_controller_rejects_a_bad_margin_as_the_inset_does(margin):
+    from surena_controllers.ankle_cp import AnkleCpParams
+    from surena_controllers.cp_cmp import CpCmpParams
+    from surena_controllers.cp_mpc.controller import CpMpcParams
+
+    for params in (AnkleCpParams, CpCmpParams, CpMpcParams, SupportInset):
+        with pytest.raises(ValueError, match="support_margin must be >= 0"):
+            params(margin) if params is SupportInset else params(support_margin=margin)
+    with pytest.raises(ValueError, match="support_margin_fraction"):
+        CpMpcParams(support_margin_fraction=1.0)

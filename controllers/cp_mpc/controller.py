@@ -82,6 +82,7 @@ from surena_sim.support import (
     DEFAULT_SUPPORT_MARGIN_M,
     SupportInset,
     SupportPolygon,
+    check_inset,
 )
 
 _LOG = logging.getLogger(__name__)
@@ -318,10 +319,7 @@ class CpMpcParams:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.flywheel_angle_limit is not None and not self.flywheel_angle_limit > 0:
             raise ValueError(f"flywheel_angle_limit must be > 0, got {self.flywheel_angle_limit}")
-        if self.support_margin < 0:
-            raise ValueError(f"support_margin must be >= 0, got {self.support_margin}")
-        if not 0 < self.support_margin_fraction < 1:
-            raise ValueError(f"support_margin_fraction must be in (0, 1), got {self.support_margin_fraction}")
+        check_inset(self.support_margin, self.support_margin_fraction)
         if self.torque_limit is not None and self.torque_limit < 0:
             raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
         for name in ("torque_limit_shape", "angle_limit_shape"):
