@@ -54,6 +54,19 @@ def convex_hull(points_in_world: np.ndarray) -> np.ndarray:
     return hull
 
 
+DEFAULT_SUPPORT_MARGIN_M = 0.01
+"""The built-in controllers' default safety inset of the support footprint, in [m] (a CoP planned on an edge
+tips the foot; the whole-body layer's contact points lie as far inside the sole edges)."""
+
+
+DEFAULT_SUPPORT_MARGIN_FRACTION = 0.4
+"""The largest fraction of an edge's distance from the centre the built-in controllers' inset takes: a 2 cm
+beam keeps its middle 1.2 cm (0.5, the middle half, until the thirteenth session: with it the ``lipm``
+plant's beam map stayed at 0.88-0.89 of the bound, 0.90 with 0.4; 0.25 gave 0.91 there, but the full body's
+stance foot then tilted past 0.1 rad at smaller sideways pushes: lumber map mean 0.919 -> 0.884, with 0.4
+0.915). A sole (7.5 cm from its centre across) loses the full 1 cm margin."""
+
+
 @dataclass(frozen=True)
 class SupportPolygon:
     """Convex support region on the ground, in the world frame.
@@ -157,12 +170,13 @@ class SupportPolygon:
         # support function of the region in direction d, minus the point's projection
         return max(0.0, float(np.max(self.vertices_in_world @ d) - p0 @ d))
 
-    def inset(self, margin_m: float, max_fraction: float = 0.5) -> SupportPolygon:
+    def inset(self, margin_m: float, max_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION) -> SupportPolygon:
         """Return the region shrunk by a safety margin: each edge moved inwards, the ends of a line pulled in.
 
         Each edge (of an area) or end (of a line) moves towards the centre by ``min(margin_m, max_fraction *
         its distance from the centre)``: a 0.25 x 0.15 m sole with 0.01 m loses 1 cm on every side, a 2 cm
-        beam strip keeps its middle half across and loses 1 cm at its ends; a point stays a point.
+        beam strip keeps its middle 1.2 cm across (the default fraction, the controllers') and loses 1 cm at
+        its ends; a point stays a point.
 
         Args:
             margin_m: the margin, in [m] (>= 0; 0 returns the region itself).
@@ -198,19 +212,6 @@ class SupportPolygon:
     def _inside(self, p: np.ndarray) -> bool:
         A, b = self.halfspaces()
         return bool(np.all(A @ p <= b + 1e-12))
-
-
-DEFAULT_SUPPORT_MARGIN_M = 0.01
-"""The built-in controllers' default safety inset of the support footprint, in [m] (a CoP planned on an edge
-tips the foot; the whole-body layer's contact points lie as far inside the sole edges)."""
-
-
-DEFAULT_SUPPORT_MARGIN_FRACTION = 0.4
-"""The largest fraction of an edge's distance from the centre the built-in controllers' inset takes: a 2 cm
-beam keeps its middle 1.2 cm (0.5, the middle half, until the thirteenth session: with it the ``lipm``
-plant's beam map stayed at 0.88-0.89 of the bound, 0.90 with 0.4; 0.25 gave 0.91 there, but the full body's
-stance foot then tilted past 0.1 rad at smaller sideways pushes: lumber map mean 0.919 -> 0.884, with 0.4
-0.915). A sole (7.5 cm from its centre across) loses the full 1 cm margin."""
 
 
 def check_inset(margin_m: float, max_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION) -> None:

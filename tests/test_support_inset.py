@@ -15,7 +15,7 @@ def test_sole_loses_the_margin_on_every_side():
 
 def test_thin_strip_keeps_its_middle_half_across():
     strip = SupportPolygon.rectangle(np.array([0.0, 0.2]), 0.25, 0.02)
-    lo, hi = strip.inset(0.01).bounds()
+    lo, hi = strip.inset(0.01, max_fraction=0.5).bounds()
     np.testing.assert_allclose(lo, [-0.115, 0.195], atol=1e-12)
     np.testing.assert_allclose(hi, [0.115, 0.205], atol=1e-12)
 
@@ -38,7 +38,8 @@ def test_point_line_and_zero_margin():
     assert point.inset(0.05) is point
     line = SupportPolygon.from_points(np.array([[0.0, 0.0], [0.2, 0.0]]))
     np.testing.assert_allclose(np.sort(line.inset(0.01).vertices_in_world[:, 0]), [0.01, 0.19], atol=1e-12)
-    np.testing.assert_allclose(np.sort(line.inset(0.5).vertices_in_world[:, 0]), [0.05, 0.15], atol=1e-12)
+    ends = np.sort(line.inset(0.5, max_fraction=0.5).vertices_in_world[:, 0])
+    np.testing.assert_allclose(ends, [0.05, 0.15], atol=1e-12)
     sole = SupportPolygon.rectangle(np.zeros(2), 0.25, 0.15)
     assert sole.inset(0.0) is sole
     with pytest.raises(ValueError):
@@ -50,7 +51,7 @@ def test_random_convex_polygons_move_each_edge_by_its_share():
     for _ in range(30):
         poly = SupportPolygon(convex_hull(rng.uniform(-0.2, 0.2, (12, 2))))
         margin = rng.uniform(0.0, 0.05)
-        inner = poly.inset(margin)
+        inner = poly.inset(margin, max_fraction=0.5)
         A, b = poly.halfspaces()
         c = poly.center_in_world
         # inside the original, and each original edge moved in by min(margin, half its distance from c)
