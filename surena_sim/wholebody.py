@@ -111,6 +111,12 @@ class WholeBodyGains:
             (pelvis, arms, lifted leg) make up the rest of the momentum; 0 disables it.
         flywheel_rate_kd: its rate gain, in [1/s].
         w_posture_legs, w_posture_upper: posture regularisation weights (legs / waist and arms).
+        w_posture_leg_yaw: posture weight of the leg hinges that turn about the vertical in the start pose
+            (the hip yaws), in place of ``w_posture_legs``. With the legs' weight the stance hip yaw ran to
+            its range while a sideways push on the rock leaned the upper body: a yawed hip pitch added to
+            the roll the hip roll had run out of, the robot stood twisted and its torso stayed leaned 1.07
+            rad for 1.3 s while the balance controller asked for the return (rock 67.5 deg, 390-420 N,
+            lost at the end with the torso still tilted); ``None``: ``w_posture_legs``.
         posture_kp, posture_kd: posture PD towards the initial posture, in [1/s^2], [1/s].
         w_qdd_reg, w_force_reg: Tikhonov regularisation on accelerations and forces (per N^2).
         contact_kd: velocity damping on the stance-foot acceleration constraints, in [1/s].
@@ -159,6 +165,7 @@ class WholeBodyGains:
     flywheel_rate_kd: float = 10.0
     w_posture_legs: float = 0.01
     w_posture_upper: float = 1e-3
+    w_posture_leg_yaw: float | None = 1.0
     posture_kp: float = 25.0
     posture_kd: float = 10.0
     w_qdd_reg: float = 1e-5
@@ -466,6 +473,8 @@ class WholeBodyQpBuilder:
         flywheel_inertia: the balance controller's flywheel inertia about world x, y, shape ``(2,)`` in
             [kg m^2] (for the flywheel-consistency task; ``None`` disables it).
         swing_floor_z_m: height of the floor under the lifted foot, in [m].
+        leg_yaw_dofs: boolean mask over the actuated joints marking the leg hinges about the vertical (they
+            get ``gains.w_posture_leg_yaw``), shape ``(nv - 6,)``; ``None``: none.
 
     """
 
@@ -481,6 +490,7 @@ class WholeBodyQpBuilder:
         joint_range: np.ndarray | None = None,
         flywheel_inertia: np.ndarray | None = None,
         swing_floor_z_m: float = 0.0,
+        leg_yaw_dofs: np.ndarray | None = None,
     ) -> None:
         self.nv = nv
         self.swing_floor_z_m = float(swing_floor_z_m)
@@ -503,6 +513,8 @@ class WholeBodyQpBuilder:
         self.friction = float(friction)
         self.gains = gains
         posture_w = np.where(np.asarray(leg_dofs, dtype=bool), gains.w_posture_legs, gains.w_posture_upper)
+        if leg_yaw_dofs is not None and gains.w_posture_leg_yaw is not None:
+            posture_w = np.where(np.asarray(leg_yaw_dofs, dtype=bool), gains.w_posture_leg_yaw, posture_w)
         self.posture_weight = posture_w
         # constant diagonal of the acceleration Hessian: posture weights (joints) plus the regularisation
         self._qdd_diagonal = np.full(nv, gains.w_qdd_reg)
@@ -801,6 +813,8 @@ class WholeBodyLayer:
         flywheel_inertia: reduced-model flywheel inertia about world x, y, shape ``(2,)`` in [kg m^2].
         leg_capsules: per side the leg's collision capsules (:func:`surena_sim.leg_clearance.leg_capsules`):
             with them the lifted leg is kept clear of the stance leg (``None``: no such rows).
+        leg_yaw_dofs: mask of the leg hinges about the vertical in the actuated order, shape ``(nv - 6,)``
+            (``gains.w_posture_leg_yaw``; ``None``: none).
 
     """
 
@@ -819,6 +833,7 @@ class WholeBodyLayer:
         joint_range: np.ndarray | None = None,
         flywheel_inertia: np.ndarray | None = None,
         leg_capsules: dict[str, tuple[Capsule, ...]] | None = None,
+        leg_yaw_dofs: np.ndarray | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
@@ -846,6 +861,7 @@ class WholeBodyLayer:
             self.gains,
             joint_range,
             flywheel_inertia,
+            leg_yaw_dofs=leg_yaw_dofs,
         )
         self.workspace = ProxQpWorkspace()
         self.nv = model.nv

@@ -173,16 +173,17 @@ def test_push_estimator_uses_the_measurement_an_estimate_carries():
 
 
 def test_a_beam_push_is_estimated_from_the_sensors_while_the_sole_slides():
-    """400 N across the beam for 0.05 s (the right sole slides over the beam, > 2 mm, while the upper body
-    swings): the cp_mpc push estimate from the kinematic_inertial estimate follows the true push (within
-    25 N from 10 ms after its start to its end) and reads no push afterwards (rms < 15 N over the next
-    0.6 s). Differentiating the leg-kinematics momentum read the sole's sliding as pushes of 250 N."""
+    """500 N across the beam for 0.05 s (the right sole slides over the beam, > 2 mm, while the upper body
+    swings; 400 N did until the hip yaws held their posture, 0.8 mm since): the cp_mpc push estimate from
+    the kinematic_inertial estimate follows the true push (within 25 N from 10 ms after its start to its
+    end) and reads no push afterwards (rms < 15 N over the next 0.6 s). Differentiating the leg-kinematics
+    momentum read the sole's sliding as pushes of 250 N."""
     from surena_sim.controller import build_controller
     from surena_sim.plants import make_plant, robot_params_for
     from surena_sim.runner import resolve_scenario, simulate, summarize
 
     sc = resolve_scenario(
-        "paper-lumber", None, ["push.0.force=[0.0, 400.0, 0.0]", "duration=1.7", "sim.allow_short=true"], None
+        "paper-lumber", None, ["push.0.force=[0.0, 500.0, 0.0]", "duration=1.7", "sim.allow_short=true"], None
     )
     robot = robot_params_for(sc)
     ctrl = build_controller(sc.controller.name, sc.controller.params, robot)

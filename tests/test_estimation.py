@@ -198,6 +198,29 @@ def test_mismatched_model_scales_masses_and_moves_the_trunk_com() -> None:
     )
 
 
+def test_the_stress_bound_is_the_simulated_robots_not_the_mismatched_belief() -> None:
+    """A 5 % mass error changes what the controllers believe, not the bound of the robot they balance."""
+    from surena_sim.plants import robot_params_for
+    from surena_sim.stress.bound import capturability_bound
+    from surena_sim.stress.sweep import scenario_geometry
+
+    true = load_scenario("paper-rock")
+    wrong = load_scenario("paper-rock", ["mismatch.mass_scale=1.05", "mismatch.com_offset=[0.01, 0.0, 0.0]"])
+    believed = robot_params_for(wrong)
+    assert believed.mass_kg == pytest.approx(1.05 * robot_params_for(true).mass_kg)
+    assert robot_params_for(wrong, believed=False) == robot_params_for(true)
+    geo_true, geo_wrong = scenario_geometry(true), scenario_geometry(wrong)
+    assert geo_wrong.robot == geo_true.robot
+    for angle in (67.5, 202.5):
+        bound_true = capturability_bound(geo_true.robot, geo_true.support, angle, 0.05).max_force_N
+        bound_wrong = capturability_bound(geo_wrong.robot, geo_wrong.support, angle, 0.05).max_force_N
+        assert bound_wrong == pytest.approx(bound_true, rel=1e-12)
+    # and the belief's bound would differ (the test above could not pass by accident)
+    assert capturability_bound(believed, geo_true.support, 67.5, 0.05).max_force_N != pytest.approx(
+        capturability_bound(geo_true.robot, geo_true.support, 67.5, 0.05).max_force_N, rel=1e-3
+    )
+
+
 @pytest.mark.parametrize(
     ("overrides", "pattern"),
     [
@@ -298,13 +321,14 @@ def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
 
 
 def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips() -> None:
-    """636 N at -45 deg on the rock (hip strategy; the sole slips 6 mm over the rock; 620 N forward did before
-    the flywheel was measured from the joints, and slips < 2 mm now): with ideal
-    sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM velocity) of the simulator's truth over the
-    push and the second after it. Measuring the slipping sole point's velocity as zero gave 7 mm / 83 mm/s."""
+    """636 N at 135 deg on the rock (hip strategy; the sole slips 4.6 mm over the rock and rolls; -45 deg
+    slipped 6 mm until the hip yaws held their posture, 3.7 mm since; 620 N forward did before the flywheel
+    was measured from the joints): with ideal sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM
+    velocity) of the simulator's truth over the push and the second after it. Measuring the slipping sole
+    point's velocity as zero gave 7 mm / 83 mm/s."""
     result = run(
         "paper-rock",
-        overrides=["push.0.force=[450.0, -450.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
+        overrides=["push.0.force=[-450.0, 450.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
         write_outputs=False,
     )
     s = result.summary

@@ -174,9 +174,11 @@ def test_flywheel_momentum_weights_scale_with_the_robot_mass():
     light = dataclasses.replace(ROBOT, mass_kg=ROBOT.mass_kg / 3.0)
     params = CpMpcController({}, ROBOT).params
     assert params.flywheel_momentum_weights(ROBOT) == (300.0, 100.0)
-    assert params.flywheel_momentum_weights(ROBOT, point=True) == (300.0, 1000.0)
+    assert params.flywheel_momentum_weights(ROBOT, point=True) == (300.0, 100.0)
     assert params.flywheel_momentum_weights(light) == pytest.approx((2700.0, 900.0))
-    assert params.flywheel_momentum_weights(light, point=True) == pytest.approx((2700.0, 9000.0))
+    assert params.flywheel_momentum_weights(light, point=True) == pytest.approx((2700.0, 900.0))
+    point = CpMpcController({"w_flywheel_momentum_point": [300.0, 1000.0]}, ROBOT).params
+    assert point.flywheel_momentum_weights(light, point=True) == pytest.approx((2700.0, 9000.0))
     ctl = CpMpcController({}, light)
     assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == pytest.approx([2700.0, 900.0])
 
@@ -211,7 +213,9 @@ def test_a_cp_stranded_on_the_usable_edge_is_planned_back_inside():
 def test_the_momentum_weights_follow_the_support_kind():
     """On a point support (the rock) the plan weighs the flywheel momentum with ``w_flywheel_momentum_point``,
     on a line or area support with ``w_flywheel_momentum``; the choice is made at ``reset``."""
-    ctl = CpMpcController({"w_flywheel_momentum": [300.0, 100.0]}, ROBOT)
+    ctl = CpMpcController(
+        {"w_flywheel_momentum": [300.0, 100.0], "w_flywheel_momentum_point": [300.0, 1000.0]}, ROBOT
+    )
     assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == [300.0, 100.0]
     ctl.reset(estimate(support=ROCK))
     assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == [300.0, 1000.0]

@@ -183,6 +183,57 @@ def test_knees_kept_bent_in_double_support_only() -> None:
             assert lower == pytest.approx(want)
 
 
+def test_hip_yaws_get_their_own_posture_weight_on_every_stance() -> None:
+    """The leg hinges about the vertical in the start pose (surena3: the two hip yaws, found from the joint
+    axes, not the names) weigh ``w_posture_leg_yaw`` in the posture task, the other leg joints
+    ``w_posture_legs``, the waist and arms ``w_posture_upper``; ``None`` gives the yaws the legs' weight."""
+    import dataclasses
+
+    from surena_sim.robot import vertical_hinges
+
+    for terrain, support in (("floor", "both"), ("rock", "right"), ("lumber", "left")):
+        plant = MujocoPlant(_scenario(terrain, support))
+        m, builder, gains = plant.model, plant.wbc.builder, plant.wbc.gains
+        legs = plant.robot_description.leg_joints
+        yaws = vertical_hinges(m, plant.scene.make_data(), legs)
+        assert sorted(yaws) == ["left_hip_yaw", "right_hip_yaw"]
+        for j in range(1, m.njnt):
+            name, i = m.joint(j).name, m.jnt_dofadr[j] - 6
+            want = (
+                gains.w_posture_leg_yaw
+                if name.endswith("hip_yaw")
+                else gains.w_posture_legs
+                if name in legs
+                else gains.w_posture_upper
+            )
+            assert builder.posture_weight[i] == want, name
+    assert gains.w_posture_leg_yaw != gains.w_posture_legs
+    off = MujocoPlant(_scenario("rock", "right"), gains=dataclasses.replace(gains, w_posture_leg_yaw=None))
+    hip_yaw = m.joint("right_hip_yaw").dofadr[0] - 6
+    assert off.wbc.builder.posture_weight[hip_yaw] == gains.w_posture_legs
+
+
+def test_vertical_hinges_follow_the_pose_not_the_name() -> None:
+    """Rolled a quarter turn, a hip yaw's axis is horizontal and no longer counts; a hip roll rolled onto the
+    vertical does (closed form: the hinge's world axis from ``xaxis``)."""
+    import mujoco
+
+    from surena_sim.robot import vertical_hinges
+
+    xml = """<mujoco><worldbody><body name="a"><joint name="yaw" type="hinge" axis="0 0 1"/>
+      <geom size="0.1"/><body name="b"><joint name="roll" type="hinge" axis="1 0 0"/><geom size="0.1"/>
+      </body></body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    assert vertical_hinges(m, d, ("yaw", "roll")) == ("yaw",)
+    # turn body a's frame so that the roll axis (x) points up: rotate -pi/2 about y
+    m.body("a").quat[:] = [np.cos(-np.pi / 4), 0.0, np.sin(-np.pi / 4), 0.0]
+    mujoco.mj_kinematics(m, d)
+    assert vertical_hinges(m, d, ("yaw", "roll")) == ("roll",)
+    assert vertical_hinges(m, d, ("yaw", "roll"), max_tilt_rad=np.pi / 2) == ("yaw", "roll")
+
+
 def test_com_height_sags_with_the_lean_in_double_support_only() -> None:
     """The plant gives the whole-body layer the robot's own CoM sag in double support and none on one foot;
     the layer's vertical-force target then asks for ``m (g + kp (z0 - sag (1 - cos tilt) - z))``."""

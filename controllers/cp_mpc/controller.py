@@ -226,8 +226,12 @@ class CpMpcParams:
             Table I's 98 kg (scaled to the robot's mass: :meth:`flywheel_momentum_weights`).
         w_flywheel_momentum_point: the same on a point support (the rock, ``SupportPolygon.kind ==
             "point"`` at ``reset``): there the CoP cannot help to stop the upper body's return, only the
-            momentum's cost damps it (the lateral 1000: rock 112.5 deg 333 -> 413 N; on the beam it cost
-            22.5 / 157.5 deg 1195 / 1037 -> 950 N, so line and area supports keep ``w_flywheel_momentum``).
+            momentum's cost damps it. The lateral 1000 (rock 112.5 deg 333 -> 413 N when it came) slowed
+            the upper body's return so much that the torso was still tilted at the end of the run after
+            sideways pushes; since the hip yaws hold their posture (``WholeBodyGains.w_posture_leg_yaw``)
+            the lateral 100 lifts the rock's 16-direction map from min / mean 0.691 / 0.937 to 0.752 /
+            0.974 (``docs/sweeps/2026-12-23-hip-yaw``). Equal to ``w_flywheel_momentum`` by default; kept
+            as its own parameter for studying the return on a point.
         flywheel_rate_residual: the torso's measured tilt rate less the model's ``H / I`` (the momentum
             the other links carry) is predicted to decay over this time constant, in [s], and the angle it
             adds enters the plan (0, the default: the model's ``theta_dot = H / I`` alone; 0.3 s made the
@@ -269,7 +273,7 @@ class CpMpcParams:
     w_cop: tuple[float, float] = (1e5, 1e5)
     w_flywheel_angle: tuple[float, float] = (3e5, 1e5)
     w_flywheel_momentum: tuple[float, float] = (300.0, 100.0)
-    w_flywheel_momentum_point: tuple[float, float] = (300.0, 1000.0)
+    w_flywheel_momentum_point: tuple[float, float] = (300.0, 100.0)
     flywheel_rate_residual: float = 0.0
     w_terminal: float = 1e10
     w_angle_slack: float = 1e10

@@ -47,7 +47,7 @@ def plant_available(name: str) -> str | None:
     return None
 
 
-def robot_params_for(scenario: Scenario) -> RobotParams:
+def robot_params_for(scenario: Scenario, believed: bool = True) -> RobotParams:
     """Reduced-model parameters of the robot a scenario runs.
 
     Measured from the scenario's robot (``[robot]``, default ``surena3``; ``surena_sim.robot.robot_params``)
@@ -57,7 +57,8 @@ def robot_params_for(scenario: Scenario) -> RobotParams:
     Only the ``lipm`` plant may fall
     back to the paper's Table I values when the model cannot be loaded; that is logged as a warning. On the
     ``mujoco`` plant these are what the controllers believe: ``[mismatch]`` applied (the lipm plant
-    simulates with them, so there the mismatch does not apply).
+    simulates with them, so there the mismatch does not apply), unless ``believed`` is false: then they
+    are the simulated robot's own (the capturability bound is the real robot's limit, not the belief's).
 
     Raises:
         ModelError: the model cannot be loaded and the plant is ``mujoco``.
@@ -80,7 +81,7 @@ def robot_params_for(scenario: Scenario) -> RobotParams:
             params = robot.with_joint_flywheel(
                 params, scene.model, scene.initial_qpos, scene.stance_sides, description
             )
-        if scenario.sim.plant == "mujoco" and not scenario.mismatch.is_identity:
+        if believed and scenario.sim.plant == "mujoco" and not scenario.mismatch.is_identity:
             from surena_sim.estimation.mismatch import mismatched_robot_params
 
             params = mismatched_robot_params(params, scenario.mismatch)

@@ -339,6 +339,9 @@ class MujocoPlant:
         robot = self.robot_description
         for name in robot.leg_joints:
             legs[m.joint(name).dofadr[0] - 6] = True
+        yaws = np.zeros(na, dtype=bool)
+        for name in rb.vertical_hinges(m, self.scene.make_data(), robot.leg_joints):
+            yaws[m.joint(name).dofadr[0] - 6] = True
         gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
         if gains.com_height_sag_m is None:  # in double support only (see WholeBodyGains)
             sag = 0.0 if self.scene.swing_sides else rb.upper_body_sag_m(self.scene.robot_model, robot=robot)
@@ -368,6 +371,7 @@ class MujocoPlant:
             leg_capsules={
                 s: leg_capsules(m, m.body(m.joint(robot.leg(s).joints[0]).bodyid[0]).name) for s in SIDES
             },
+            leg_yaw_dofs=yaws,
         )
 
     def inner_sole_corners(self, side: str) -> np.ndarray:

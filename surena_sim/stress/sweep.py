@@ -249,10 +249,14 @@ class Geometry:
 
 
 def scenario_geometry(scenario: Scenario) -> Geometry:
-    """Robot parameters and support polygon of a scenario, from its plant's initial state."""
+    """Robot parameters and support polygon of a scenario, from its plant's initial state.
+
+    The parameters are the simulated robot's own (``[mismatch]`` is what the controllers believe, not what
+    bounds the robot): a 5 % mass error must not raise the bound the controllers are measured against.
+    """
     from surena_sim.plants import make_plant, robot_params_for
 
-    robot = robot_params_for(scenario)
+    robot = robot_params_for(scenario, believed=False)
     support = make_plant(scenario, robot=robot).reset().support
     return Geometry(robot, support, np.asarray(support.center_in_world, dtype=float))
 
