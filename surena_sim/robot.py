@@ -356,39 +356,6 @@ class ModelFacts:
     timestep_s: float
 
 
-VERTICAL_HINGE_TILT_RAD = 0.5
-"""A hinge whose axis is within this angle of the world vertical counts as a yaw hinge, in [rad]."""
-
-
-def vertical_hinges(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    joints: tuple[str, ...],
-    max_tilt_rad: float = VERTICAL_HINGE_TILT_RAD,
-) -> tuple[str, ...]:
-    """Return the hinges of ``joints`` that turn about the vertical in ``data``'s pose (the hip yaws).
-
-    Args:
-        model: the MuJoCo model.
-        data: a pose after ``mj_kinematics`` (or ``mj_forward``): its ``xaxis`` are the joints' world axes.
-        joints: the joint names to look at.
-        max_tilt_rad: largest angle between a yaw hinge's axis and the world z axis, in [rad].
-
-    Returns:
-        The names among ``joints`` (same order) of hinges within ``max_tilt_rad`` of the vertical.
-
-    """
-    cos_min = float(np.cos(max_tilt_rad))
-    found = []
-    for name in joints:
-        joint = model.joint(name)
-        if model.jnt_type[joint.id] != mujoco.mjtJoint.mjJNT_HINGE:
-            continue
-        if abs(float(data.xaxis[joint.id][2])) >= cos_min:
-            found.append(name)
-    return tuple(found)
-
-
 def _geom_top(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:
     """Highest z of a geom (exact for spheres, boxes and capsules/cylinders), in [m]."""
     t = model.geom_type[g]

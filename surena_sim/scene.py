@@ -316,10 +316,15 @@ def _stance_qpos(
     return qpos
 
 
-def _yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescription, side: str) -> str | None:
-    """Return the leg's hinge most nearly vertical at ``data`` (its hip yaw); ``None`` past 25 deg."""
+def leg_yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...]) -> str | None:
+    """Return the hinge of ``joints`` most nearly vertical at ``data`` (a leg's hip yaw), if within 25 deg.
+
+    ``None`` when none is. ``data`` must hold a pose after ``mj_kinematics`` (its ``xaxis`` are the joints'
+    world axes). The stance builder turns a sole with it; the whole-body layer gives it its own posture
+    weight.
+    """
     best, best_z = None, math.cos(math.radians(25.0))
-    for name in robot.leg(side).joints:
+    for name in joints:
         z = abs(float(data.xaxis[model.joint(name).id][2]))
         if z > best_z:
             best, best_z = name, z
@@ -339,7 +344,7 @@ def _level_sole(
     site = model.site(leg.sole_site).id
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
-    yaw = _yaw_joint(model, data, robot, side)
+    yaw = leg_yaw_joint(model, data, leg.joints)
     adrs = [_jadr(model, j) for j in (leg.ankle_pitch, leg.ankle_roll, yaw) if j]
 
     def tilt(q: np.ndarray) -> np.ndarray:

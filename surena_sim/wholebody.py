@@ -111,12 +111,13 @@ class WholeBodyGains:
             (pelvis, arms, lifted leg) make up the rest of the momentum; 0 disables it.
         flywheel_rate_kd: its rate gain, in [1/s].
         w_posture_legs, w_posture_upper: posture regularisation weights (legs / waist and arms).
-        w_posture_leg_yaw: posture weight of the leg hinges that turn about the vertical in the start pose
-            (the hip yaws), in place of ``w_posture_legs``. With the legs' weight the stance hip yaw ran to
-            its range while a sideways push on the rock leaned the upper body: a yawed hip pitch added to
-            the roll the hip roll had run out of, the robot stood twisted and its torso stayed leaned 1.07
-            rad for 1.3 s while the balance controller asked for the return (rock 67.5 deg, 390-420 N,
-            lost at the end with the torso still tilted); ``None``: ``w_posture_legs``.
+        w_posture_leg_yaw: posture weight of each leg's hinge most nearly vertical in the start pose
+            (the hip yaw, :func:`surena_sim.scene.leg_yaw_joint`), in place of ``w_posture_legs``. With
+            the legs' weight the stance hip yaw ran to its range while a sideways push on the rock leaned
+            the upper body: a yawed hip pitch added to the roll the hip roll had run out of, the robot
+            stood twisted and its torso stayed leaned 1.07 rad for 1.3 s while the balance controller
+            asked for the return (rock 67.5 deg, 390-420 N, lost at the end with the torso still tilted);
+            ``None``: ``w_posture_legs``.
         posture_kp, posture_kd: posture PD towards the initial posture, in [1/s^2], [1/s].
         w_qdd_reg, w_force_reg: Tikhonov regularisation on accelerations and forces (per N^2).
         contact_kd: velocity damping on the stance-foot acceleration constraints, in [1/s].

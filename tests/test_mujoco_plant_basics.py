@@ -184,19 +184,22 @@ def test_knees_kept_bent_in_double_support_only() -> None:
 
 
 def test_hip_yaws_get_their_own_posture_weight_on_every_stance() -> None:
-    """The leg hinges about the vertical in the start pose (surena3: the two hip yaws, found from the joint
-    axes, not the names) weigh ``w_posture_leg_yaw`` in the posture task, the other leg joints
+    """Each leg's hinge most nearly vertical in the start pose (surena3: the two hip yaws, found from the
+    joint axes, not the names) weighs ``w_posture_leg_yaw`` in the posture task, the other leg joints
     ``w_posture_legs``, the waist and arms ``w_posture_upper``; ``None`` gives the yaws the legs' weight."""
     import dataclasses
 
-    from surena_sim.robot import vertical_hinges
+    from surena_sim.scene import leg_yaw_joint
 
     for terrain, support in (("floor", "both"), ("rock", "right"), ("lumber", "left")):
         plant = MujocoPlant(_scenario(terrain, support))
         m, builder, gains = plant.model, plant.wbc.builder, plant.wbc.gains
         legs = plant.robot_description.leg_joints
-        yaws = vertical_hinges(m, plant.scene.make_data(), legs)
-        assert sorted(yaws) == ["left_hip_yaw", "right_hip_yaw"]
+        start = plant.scene.make_data()
+        yaws = [
+            leg_yaw_joint(m, start, plant.robot_description.leg(side).joints) for side in ("left", "right")
+        ]
+        assert yaws == ["left_hip_yaw", "right_hip_yaw"]
         for j in range(1, m.njnt):
             name, i = m.joint(j).name, m.jnt_dofadr[j] - 6
             want = (
@@ -213,12 +216,12 @@ def test_hip_yaws_get_their_own_posture_weight_on_every_stance() -> None:
     assert off.wbc.builder.posture_weight[hip_yaw] == gains.w_posture_legs
 
 
-def test_vertical_hinges_follow_the_pose_not_the_name() -> None:
-    """Rolled a quarter turn, a hip yaw's axis is horizontal and no longer counts; a hip roll rolled onto the
-    vertical does (closed form: the hinge's world axis from ``xaxis``)."""
+def test_the_leg_yaw_joint_follows_the_pose_not_the_name() -> None:
+    """Rolled a quarter turn, a hip yaw's axis is horizontal and no longer counts; a hip roll rolled onto
+    the vertical does; a hinge 30 deg off the vertical is none (closed form: the world axis, ``xaxis``)."""
     import mujoco
 
-    from surena_sim.robot import vertical_hinges
+    from surena_sim.scene import leg_yaw_joint
 
     xml = """<mujoco><worldbody><body name="a"><joint name="yaw" type="hinge" axis="0 0 1"/>
       <geom size="0.1"/><body name="b"><joint name="roll" type="hinge" axis="1 0 0"/><geom size="0.1"/>
@@ -226,12 +229,15 @@ def test_vertical_hinges_follow_the_pose_not_the_name() -> None:
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     mujoco.mj_kinematics(m, d)
-    assert vertical_hinges(m, d, ("yaw", "roll")) == ("yaw",)
+    assert leg_yaw_joint(m, d, ("yaw", "roll")) == "yaw"
     # turn body a's frame so that the roll axis (x) points up: rotate -pi/2 about y
     m.body("a").quat[:] = [np.cos(-np.pi / 4), 0.0, np.sin(-np.pi / 4), 0.0]
     mujoco.mj_kinematics(m, d)
-    assert vertical_hinges(m, d, ("yaw", "roll")) == ("roll",)
-    assert vertical_hinges(m, d, ("yaw", "roll"), max_tilt_rad=np.pi / 2) == ("yaw", "roll")
+    assert leg_yaw_joint(m, d, ("yaw", "roll")) == "roll"
+    # 30 deg about y: the yaw axis is 30 deg off the vertical, the roll axis 60 deg
+    m.body("a").quat[:] = [np.cos(np.pi / 12), 0.0, np.sin(np.pi / 12), 0.0]
+    mujoco.mj_kinematics(m, d)
+    assert leg_yaw_joint(m, d, ("yaw", "roll")) is None
 
 
 def test_com_height_sags_with_the_lean_in_double_support_only() -> None:
