@@ -99,7 +99,12 @@ class WholeBodyGains:
         swing_horizon_s: the lifted-leg rows bound the acceleration so that ``s + s' T + s'' T^2 / 2``
             keeps the distance ``s``, in [s].
         swing_acc_max: largest acceleration those rows may demand, in [m/s^2].
-        w_stance_rotation: weight of holding the free rotations of a line / point stance foot.
+        w_stance_rotation: weight of holding the free rotations of a line / point stance foot, per
+            [(rad/s^2)^2]. On a point the ground takes no moment: an ankle torque that is not holding the
+            foot turns it, so the layer must not trade the foot's rotation for centroidal torque. At 100
+            (against the wrench task's 1 per (N m)^2) it did: a 395 N sideways push on the rock (90 deg)
+            rolled the stance foot 0.19 rad (lost at the 0.1 rad check) while the stance hip-roll motor sat
+            at its 250 N m; at 1e4 the foot stays within 0.012 rad and the run recovers.
         stance_rotation_kp, stance_rotation_kd: its PD, in [1/s^2], [1/s].
         w_torso_tilt, w_torso_yaw: weights of the torso-orientation task about x, y / z (keep the tilt
             tiny: it fights the momentum task while the hip strategy acts; the balance controller brings
@@ -155,7 +160,7 @@ class WholeBodyGains:
     swing_clearance_m: float = 0.05
     swing_horizon_s: float = 0.1
     swing_acc_max: float = 100.0
-    w_stance_rotation: float = 100.0
+    w_stance_rotation: float = 1.0e4
     stance_rotation_kp: float = 400.0
     stance_rotation_kd: float = 40.0
     w_torso_tilt: float = 1e-3

@@ -56,6 +56,22 @@ def test_paper_rock_recovers_from_the_mirrored_push() -> None:
     assert s["max_cmp_outside_support_m"] > 0.02
 
 
+def test_a_sideways_rock_push_does_not_roll_the_stance_foot() -> None:
+    """On the rock point the ground takes no moment, so the stance ankle's torque only holds the foot.
+
+    A 395 N push for 0.05 s at 90 deg (towards the lifted leg, 0.81 of the bound): the hip strategy leans the
+    upper body past 1.3 rad with the stance hip-roll motor at its limit. With the foot's free rotations
+    weighted 100 in the whole-body QP the layer borrowed the ankle for centroidal torque and the foot rolled
+    0.19 rad by 1.73 s (lost); held at 1e4 it stays within 0.012 rad. The first 1.3 s after the push.
+    """
+    overrides = ["push.0.force=[0.0, 395.0, 0.0]", "duration=2.3", "sim.allow_short=true"]
+    result = run("paper-rock", write_outputs=False, overrides=overrides)
+    tilt = result.trace["foot_tilt_rad"]
+    assert len(tilt) == 2300 and result.summary["stopped_early"] is None
+    assert result.summary["max_torso_tilt_rad"] > 1.0  # the hip strategy did lean the upper body
+    assert float(np.max(tilt)) < 0.03
+
+
 def test_paper_rock_fails_without_the_hip_strategy() -> None:
     """The same push with the flywheel torque limited to zero (ankle strategy only, on a point) is not
     recovered."""
