@@ -5,7 +5,9 @@
 ``docs/maps/{rock,lumber,floor}.png``; ``docs/maps/ratios.md`` lists max / bound per direction. The sweeps
 are kept (with their journals) under ``--runs-dir``, so ``--resume`` continues an interrupted regeneration.
 ``--from DIR`` draws the figures and the table from finished sweeps instead (``DIR/<terrain>-<controller>/``
-holding a ``stress.json``, as ``--runs-dir`` or ``surena-sim stress --out`` leave them) and runs nothing.
+holding a ``stress.json``, as ``--runs-dir`` or ``surena-sim stress --out`` leave them) and runs nothing;
+given more than once, each map comes from the last ``DIR`` that holds it (a release that reran one terrain
+draws the others from the sweeps before it, no copies).
 For a quick look: ``--plant lipm --directions 8``.
 """
 
@@ -37,9 +39,9 @@ def regenerate(
     out_dir: Path,
     resume: bool,
     progress: bool,
-    from_dir: Path | None = None,
+    from_dirs: list[Path] | None = None,
 ) -> dict[str, dict]:
-    """Run the sweeps (or read them from ``from_dir``) and draw the maps.
+    """Run the sweeps (or read them from ``from_dirs``, the last holding a sweep wins) and draw the maps.
 
     Returns ``{terrain: {controller: ratios}}``, the max / bound per direction (first push duration).
     """
@@ -63,8 +65,9 @@ def regenerate(
         results[terrain] = {}
         dirs = []
         for controller in controllers:
-            if from_dir is not None:
-                sweep_dir = from_dir / f"{terrain}-{controller}"
+            if from_dirs:
+                held = [d / f"{terrain}-{controller}" for d in from_dirs]
+                sweep_dir = next((d for d in reversed(held) if d.is_dir()), held[-1])
                 data = load_sweep(sweep_dir)
                 curve = data.curves[min(data.curves)]
                 if len(curve.angles_deg) != directions or (data.plant and data.plant != plant):
@@ -150,10 +153,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--from",
-        dest="from_dir",
+        dest="from_dirs",
         type=Path,
+        action="append",
         default=None,
-        help="draw from finished sweeps in DIR/<terrain>-<controller>/stress.json; run nothing",
+        help="draw from finished sweeps in DIR/<terrain>-<controller>/stress.json; run nothing "
+        "(repeatable: each map from the last DIR holding it)",
     )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
@@ -171,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
             args.out,
             args.resume,
             not args.no_progress,
-            args.from_dir,
+            args.from_dirs,
         )
     except SurenaError as exc:
         print(f"surena_sim.docs_maps: {exc}", file=sys.stderr)

@@ -1,6 +1,7 @@
 """The overlay plot command and the docs/maps regeneration, on small lipm sweeps."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -94,6 +95,36 @@ def test_docs_maps_regenerates_figures_and_ratios(tmp_path) -> None:
     again = (tmp_path / "again" / "ratios.md").read_text()
     assert [line for line in again.splitlines() if line.startswith("| rock |")] == table
     assert "drawn from" in again and "runs simulated" not in again
+    # --from twice: each map from the last directory holding it
+    later = tmp_path / "later"
+    shutil.copytree(tmp_path / "runs" / "lipm" / "rock-cp_cmp", later / "rock-cp_cmp")
+    code = docs_maps.main(
+        [
+            *(
+                "--plant",
+                "lipm",
+                "--terrains",
+                "rock",
+                "--controllers",
+                "cp_cmp,ankle_cp",
+                "--directions",
+                "2",
+            ),
+            *(
+                "--from",
+                str(tmp_path / "runs" / "lipm"),
+                "--from",
+                str(later),
+                "--out",
+                str(tmp_path / "both"),
+            ),
+        ]
+    )
+    assert code == 0
+    both = (tmp_path / "both" / "ratios.md").read_text()
+    assert [line for line in both.splitlines() if line.startswith("| rock |")] == table
+    assert f"drawn from {later / 'rock-cp_cmp'}" in both
+    assert f"drawn from {tmp_path / 'runs' / 'lipm' / 'rock-ankle_cp'}" in both
     # a sweep of another shape is a one-line error, exit 2
     assert (
         docs_maps.main(
