@@ -38,7 +38,7 @@ from surena_sim.errors import ScenarioError, SurenaError
 from surena_sim.output.trace import COLUMNS
 from surena_sim.output.video import configure_headless_gl
 from surena_sim.scenario import Scenario, load_scenario, scenario_to_dict, with_overrides
-from surena_sim.support import SupportPolygon
+from surena_sim.support import SupportPolygon, controller_support_inset
 
 configure_headless_gl()  # before anything imports mujoco (the plants do)
 
@@ -684,7 +684,12 @@ def run(
 
     robot = robot_params_for(sc)
     ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
-    plant = make_plant(sc, oracle=bool(getattr(ctrl, "wants_oracle", False)), robot=robot)
+    plant = make_plant(
+        sc,
+        oracle=bool(getattr(ctrl, "wants_oracle", False)),
+        robot=robot,
+        support_inset=controller_support_inset(ctrl),
+    )
     render = bool(video and write_outputs)
     if render and plant.name != "mujoco":
         _LOG.warning("the %s plant has no full-body state to render: no video", plant.name)

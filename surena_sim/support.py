@@ -257,6 +257,18 @@ class SupportInset:
         return self._usable
 
 
+def controller_support_inset(controller: object) -> SupportInset | None:
+    """Return a balance controller's inset of the footprint (its ``usable_support``), or ``None``.
+
+    A controller that plans its CoP in an inset footprint says so with a :class:`SupportInset` attribute
+    ``usable_support`` (``cp_mpc``: ``support_margin``, ``support_margin_fraction``); the plant's
+    whole-body layer then keeps a beam strip's contact forces in the same region. ``None`` (a controller
+    without one): the layer uses the default inset.
+    """
+    inset = getattr(controller, "usable_support", None)
+    return inset if isinstance(inset, SupportInset) else None
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     n = float(np.linalg.norm(v))
     return v / n if n > 0 else np.zeros_like(v)

@@ -39,6 +39,7 @@ import numpy as np
 
 from surena_sim.errors import SurenaError
 from surena_sim.scenario import Push, Scenario
+from surena_sim.support import controller_support_inset
 
 _LOG = logging.getLogger(__name__)
 
@@ -320,7 +321,10 @@ class ViewerSession:
         robot = robot_params_for(scenario)
         self.controller = build_controller(scenario.controller.name, scenario.controller.params, robot)
         self.plant = make_plant(
-            scenario, oracle=bool(getattr(self.controller, "wants_oracle", False)), robot=robot
+            scenario,
+            oracle=bool(getattr(self.controller, "wants_oracle", False)),
+            robot=robot,
+            support_inset=controller_support_inset(self.controller),
         )
         self._launch = launch
         self._keys: queue.SimpleQueue[int] = queue.SimpleQueue()

@@ -251,3 +251,44 @@ def test_com_height_sags_with_the_lean_in_double_support_only() -> None:
     assert 0.05 < sag < 0.2
     one = MujocoPlant(_scenario("floor", "right"))
     assert one.wbc.gains.com_height_sag_m == 0.0
+
+
+@pytest.mark.parametrize(
+    ("controller", "params", "kept_across"),
+    [
+        ("cp_mpc", {}, 0.6),  # the default inset: 0.4 of each edge's distance from the strip's middle
+        ("cp_mpc", {"support_margin_fraction": 0.2}, 0.8),
+        ("cp_mpc", {"support_margin": 0.002}, 1.0 - 0.2),  # 2 mm of each 1 cm half-width
+        ("cp_mpc", {"support_margin": 0.0}, 1.0),
+        ("ankle_cp", {"support_margin": 0.0}, 1.0),
+    ],
+)
+def test_the_beam_strip_the_whole_body_layer_uses_is_the_controllers_inset(controller, params, kept_across):
+    """One inset for both layers: the contact the whole-body QP gets on the beam spans the strip the
+    controller plans its CoP in (the runner hands the controller's ``usable_support`` to the plant)."""
+    from surena_sim.controller import build_controller
+    from surena_sim.plants import make_plant, robot_params_for
+    from surena_sim.support import controller_support_inset
+
+    sc = _scenario("lumber", "right")
+    robot = robot_params_for(sc)
+    ctrl = build_controller(controller, params, robot)
+    inset = controller_support_inset(ctrl)
+    assert inset is ctrl.usable_support
+    plant = make_plant(sc, robot=robot, support_inset=inset)
+    footprint = plant.reset().support
+    (contact,) = plant.believed_contacts()
+    across = np.ptp(contact.points_in_world[:, 1])
+    assert across == pytest.approx(kept_across * np.ptp(footprint.vertices_in_world[:, 1]), abs=1e-6)
+    # the controller's own usable region has the same width across the beam
+    usable = inset(footprint)
+    assert across == pytest.approx(np.ptp(usable.vertices_in_world[:, 1]), abs=1e-6)
+
+
+def test_a_controller_without_an_inset_leaves_the_plant_its_default() -> None:
+    from surena_sim.support import SupportInset, controller_support_inset
+
+    assert controller_support_inset(object()) is None
+    plant = MujocoPlant(_scenario("lumber", "right"))
+    assert isinstance(plant.support_inset, SupportInset)
+    assert (plant.support_inset.margin_m, plant.support_inset.max_fraction) == (0.01, 0.4)

@@ -18,6 +18,7 @@ from surena_sim.state import RobotParams
 if TYPE_CHECKING:
     from surena_sim.plants.base import Plant
     from surena_sim.scenario import Scenario
+    from surena_sim.support import SupportInset
 
 _LOG = logging.getLogger(__name__)
 
@@ -93,13 +94,21 @@ def robot_params_for(scenario: Scenario, believed: bool = True) -> RobotParams:
         return RobotParams.table_i()
 
 
-def make_plant(scenario: Scenario, oracle: bool = False, robot: RobotParams | None = None) -> Plant:
+def make_plant(
+    scenario: Scenario,
+    oracle: bool = False,
+    robot: RobotParams | None = None,
+    support_inset: SupportInset | None = None,
+) -> Plant:
     """Build the plant ``scenario.sim.plant`` for a scenario.
 
     Args:
         scenario: the validated scenario.
         oracle: pass the true push to the controller in the estimates (an oracle-mode controller).
         robot: reduced-model parameters (default: :func:`robot_params_for`); used by ``lipm``.
+        support_inset: the balance controller's safety inset of the footprint
+            (:func:`surena_sim.support.controller_support_inset`),
+            which the ``mujoco`` plant's whole-body layer applies to a beam strip; ``None``: the default.
 
     Raises:
         ModelError: the plant's module or the model it needs is missing.
@@ -116,5 +125,5 @@ def make_plant(scenario: Scenario, oracle: bool = False, robot: RobotParams | No
         return lipm.LipmPlant(scenario, params, support, 1.0 / scenario.sim.control_rate, oracle=oracle)
     if scenario.sim.plant == "mujoco":
         mujoco_plant = _import("surena_sim.plants.mujoco", "the mujoco plant")
-        return mujoco_plant.MujocoPlant(scenario, oracle=oracle)
+        return mujoco_plant.MujocoPlant(scenario, oracle=oracle, support_inset=support_inset)
     raise ModelError(f"sim.plant: unknown plant {scenario.sim.plant!r} (valid: mujoco, lipm)")

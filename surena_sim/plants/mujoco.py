@@ -70,7 +70,7 @@ from surena_sim.robots.selection import robot_for
 from surena_sim.scenario import Push, Scenario, active_pushes
 from surena_sim.scene import Scene, build_scene, leg_yaw_joint
 from surena_sim.state import RobotParams, StateEstimate
-from surena_sim.support import SupportPolygon
+from surena_sim.support import SupportInset, SupportPolygon
 from surena_sim.terrains import get_terrain
 from surena_sim.terrains.base import EDGE_MARGIN_M
 from surena_sim.terrains.lumber import LINE_WIDTH_M, STRIP_WIDTH_USED  # noqa: F401 (importable from here)
@@ -149,6 +149,11 @@ class MujocoPlant:
             :func:`gains_for_mass`; given gains are used as they are).
         support_from_geometry: give the controller the stance soles' footprint from the contact geometry
             instead of the estimator's instantaneous-contact polygon (see :meth:`_make_estimate`).
+        support_inset: the balance controller's safety inset of the footprint (its ``usable_support``,
+            :class:`~surena_sim.support.SupportInset`; default: the controllers' default inset). The
+            whole-body layer's contact on a narrow beam keeps the forces in the same strip the controller
+            plans its CoP in (:meth:`surena_sim.terrains.lumber.Lumber.believed_contact`): one inset, the
+            controller's parameter, for both layers.
 
     """
 
@@ -161,8 +166,11 @@ class MujocoPlant:
         mode: str = "wbc",
         gains: WholeBodyGains | None = None,
         support_from_geometry: bool = True,
+        support_inset: SupportInset | None = None,
     ) -> None:
         self.support_from_geometry = bool(support_from_geometry)
+        #: the controller's inset of the footprint, which the beam's believed contact applies across it
+        self.support_inset = support_inset if support_inset is not None else SupportInset()
         self._geom_support: SupportPolygon | None = None
         self._geom_key = np.empty(0)
         self._contacts: tuple[FootContact, ...] | None = None
