@@ -191,7 +191,9 @@ def _patch_fakes(monkeypatch):
     import surena_sim.plants as plants
 
     monkeypatch.setattr(runner, "build_controller", lambda name, params, robot: FakeCpController())
-    monkeypatch.setattr(plants, "make_plant", lambda sc, oracle=False, robot=None: FakeLipmPlant(sc))
+    monkeypatch.setattr(
+        plants, "make_plant", lambda sc, oracle=False, robot=None, support_inset=None: FakeLipmPlant(sc)
+    )
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -296,7 +298,9 @@ def test_a_controller_that_fails_at_once_still_writes_every_file(tmp_path, monke
     monkeypatch.setattr(
         runner, "build_controller", lambda name, params, robot: FakeCpController(raise_at_s=0.0)
     )
-    monkeypatch.setattr(plants, "make_plant", lambda sc, oracle=False, robot=None: FakeLipmPlant(sc))
+    monkeypatch.setattr(
+        plants, "make_plant", lambda sc, oracle=False, robot=None, support_inset=None: FakeLipmPlant(sc)
+    )
     result = runner.run("paper-rock", out_dir=tmp_path, overrides=["sim.plant=lipm"])
     assert not result.recovered and result.summary["failure"].startswith("controller error: RuntimeError")
     assert result.summary["sim_time_s"] == 0.0
