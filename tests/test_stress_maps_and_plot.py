@@ -47,17 +47,19 @@ def test_plot_overlays_sweeps_from_their_folders(tmp_path) -> None:
     assert missing.returncode == 2 and "no stress.json" in missing.stderr
 
 
+# the small regeneration every docs_maps run below draws: two controllers, two directions on the lipm rock
+_ROCK_TWO = ("--plant", "lipm", "--terrains", "rock", "--controllers", "cp_cmp,ankle_cp", "--directions", "2")
+
+
+def _rock_rows(ratios_md) -> list[str]:
+    """The rock rows of a ``ratios.md``."""
+    return [line for line in ratios_md.read_text().splitlines() if line.startswith("| rock |")]
+
+
 def test_docs_maps_regenerates_figures_and_ratios(tmp_path) -> None:
     code = docs_maps.main(
         [
-            "--plant",
-            "lipm",
-            "--terrains",
-            "rock",
-            "--controllers",
-            "cp_cmp,ankle_cp",
-            "--directions",
-            "2",
+            *_ROCK_TWO,
             "--tolerance",
             "80",
             "--backend",
@@ -77,54 +79,23 @@ def test_docs_maps_regenerates_figures_and_ratios(tmp_path) -> None:
     for name in ("cp_cmp", "ankle_cp"):
         assert (tmp_path / "runs" / "lipm" / f"rock-{name}" / "stress.csv").exists()
     # --from draws the same table from the finished sweeps and runs nothing
-    code = docs_maps.main(
-        [
-            *("--plant", "lipm", "--terrains", "rock", "--controllers", "cp_cmp,ankle_cp"),
-            *(
-                "--directions",
-                "2",
-                "--from",
-                str(tmp_path / "runs" / "lipm"),
-                "--out",
-                str(tmp_path / "again"),
-            ),
-        ]
-    )
-    assert code == 0
-    table = [line for line in ratios.splitlines() if line.startswith("| rock |")]
+    runs = tmp_path / "runs" / "lipm"
+    assert docs_maps.main([*_ROCK_TWO, "--from", str(runs), "--out", str(tmp_path / "again")]) == 0
+    table = _rock_rows(tmp_path / "maps" / "ratios.md")
+    assert _rock_rows(tmp_path / "again" / "ratios.md") == table
     again = (tmp_path / "again" / "ratios.md").read_text()
-    assert [line for line in again.splitlines() if line.startswith("| rock |")] == table
     assert "drawn from" in again and "runs simulated" not in again
     # --from twice: each map from the last directory holding it
     later = tmp_path / "later"
-    shutil.copytree(tmp_path / "runs" / "lipm" / "rock-cp_cmp", later / "rock-cp_cmp")
+    shutil.copytree(runs / "rock-cp_cmp", later / "rock-cp_cmp")
     code = docs_maps.main(
-        [
-            *(
-                "--plant",
-                "lipm",
-                "--terrains",
-                "rock",
-                "--controllers",
-                "cp_cmp,ankle_cp",
-                "--directions",
-                "2",
-            ),
-            *(
-                "--from",
-                str(tmp_path / "runs" / "lipm"),
-                "--from",
-                str(later),
-                "--out",
-                str(tmp_path / "both"),
-            ),
-        ]
+        [*_ROCK_TWO, "--from", str(runs), "--from", str(later), "--out", str(tmp_path / "both")]
     )
     assert code == 0
+    assert _rock_rows(tmp_path / "both" / "ratios.md") == table
     both = (tmp_path / "both" / "ratios.md").read_text()
-    assert [line for line in both.splitlines() if line.startswith("| rock |")] == table
     assert f"drawn from {later / 'rock-cp_cmp'}" in both
-    assert f"drawn from {tmp_path / 'runs' / 'lipm' / 'rock-ankle_cp'}" in both
+    assert f"drawn from {runs / 'rock-ankle_cp'}" in both
     # a sweep of another shape is a one-line error, exit 2
     assert (
         docs_maps.main(

@@ -73,7 +73,7 @@ from surena_sim.state import RobotParams, StateEstimate
 from surena_sim.support import SupportInset, SupportPolygon
 from surena_sim.terrains import get_terrain
 from surena_sim.terrains.base import EDGE_MARGIN_M
-from surena_sim.terrains.lumber import LINE_WIDTH_M, STRIP_WIDTH_USED  # noqa: F401 (importable from here)
+from surena_sim.terrains.lumber import LINE_WIDTH_M  # noqa: F401 (importable from here)
 from surena_sim.wholebody import FootContact, WholeBodyGains, WholeBodyLayer
 
 _LOG = logging.getLogger(__name__)

@@ -7,16 +7,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from surena_sim.support import DEFAULT_SUPPORT_MARGIN_FRACTION, SupportInset
 from surena_sim.terrains.base import EDGE_MARGIN_M, Terrain
 
 LINE_WIDTH_M = 0.004
 """A beam strip narrower than this is modelled as a line contact, in [m]."""
-
-STRIP_WIDTH_USED = 1.0 - DEFAULT_SUPPORT_MARGIN_FRACTION
-"""Fraction of the beam strip's width the planned contact forces use under the controllers' default inset
-(:class:`surena_sim.support.SupportInset`); the plant applies the running controller's own inset
-(:attr:`MujocoPlant.support_inset`), so the CoP it plans is one the layer makes."""
 
 
 class Lumber(Terrain):
@@ -65,7 +59,7 @@ class Lumber(Terrain):
         # keep the planned CoP off the strip's edges (a CoP on an edge rolls the foot): each edge moves in as
         # the controller's inset moves it (SupportPolygon.inset: the margin, at most its fraction of the
         # edge's distance from the strip's middle), so the layer's strip is the controller's usable one
-        inset = getattr(plant, "support_inset", None) or SupportInset()
+        inset = plant.support_inset
         shrink = min(inset.margin_m, inset.max_fraction * (0.5 * (c1 - c0)))
         c0, c1 = c0 + shrink, c1 - shrink
         top = plant.scene.support_height_m
