@@ -13,6 +13,17 @@ points, and bounds ``d + d' T + d'' T^2 / 2 >= d_min`` with
 ``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``;
 pairs farther apart than ``activation_m`` get no bound. The demanded acceleration is capped, so an already
 violated row is a bounded push apart, not an infeasible problem.
+
+**Exact geometry.** Given the MuJoCo model (``geom_model``), the capsules only pick the candidates: they
+contain their geoms, so a capsule pair's distance is a lower bound of its two geoms' distance. The geom pairs
+are taken in the order of that bound, each one's exact distance and closest points computed by MuJoCo
+(``mj_geomDistance``, on the geoms placed at the estimated posture: the Pinocchio body frame times the geom's
+pose in its body), until the bound of the next one is no closer than the ``rows``-th exact distance found.
+The rows then keep the real surfaces apart, not the covers (a box's cover reaches up to ``(sqrt 2 - 1) c``
+past its faces and ``c sqrt 2`` past its ends, ``c`` its smallest half-size: 2 cm and 7 cm on SURENA's
+hip-roll boxes). With exact geometry the stance leg's hip links can be in the rows
+(``leg_capsules(skip_depth=0)``) while the lifted leg's are left out of the pairs (``lifted_min_depth``):
+they move with the pelvis.
 """
 
 from __future__ import annotations
@@ -26,6 +37,9 @@ import pinocchio as pin
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+HIP_LINKS = 2
+"""How many of a leg's first bodies (the hip links) move with the pelvis: ``leg_capsules``' ``skip_depth``."""
+
 
 class Capsule(NamedTuple):
     """A segment with a radius, fixed in a body's frame."""
@@ -38,6 +52,10 @@ class Capsule(NamedTuple):
     """Second end, shape ``(3,)`` in [m] (equal to the first for a sphere)."""
     radius_m: float
     """Radius, in [m]."""
+    geom: int = -1
+    """The MuJoCo geom the capsule covers (``-1``: not known)."""
+    depth: int = 0
+    """How many bodies below the leg's first body the geom's body lies (0: the first body)."""
 
 
 def _depth_below(model: mujoco.MjModel, body: int, root: int) -> int | None:
@@ -51,7 +69,9 @@ def _depth_below(model: mujoco.MjModel, body: int, root: int) -> int | None:
     return None
 
 
-def leg_capsules(model: mujoco.MjModel, leg_root_body: str, skip_depth: int = 2) -> tuple[Capsule, ...]:
+def leg_capsules(
+    model: mujoco.MjModel, leg_root_body: str, skip_depth: int = HIP_LINKS
+) -> tuple[Capsule, ...]:
     """Capsules of every colliding geom of the leg whose first body is ``leg_root_body``.
 
     Args:
@@ -90,9 +110,11 @@ def leg_capsules(model: mujoco.MjModel, leg_root_body: str, skip_depth: int = 2)
                 pos = pos + rot @ model.geom_aabb[g, :3]
                 size = model.geom_aabb[g, 3:]
             name = model.body(body).name
-            out += [Capsule(name, pos + rot @ p0, pos + rot @ p1, r) for p0, p1, r in _box_cover(size)]
+            out += [
+                Capsule(name, pos + rot @ p0, pos + rot @ p1, r, g, depth) for p0, p1, r in _box_cover(size)
+            ]
             continue
-        out.append(Capsule(model.body(body).name, pos - half * axis, pos + half * axis, radius))
+        out.append(Capsule(model.body(body).name, pos - half * axis, pos + half * axis, radius, g, depth))
     return tuple(out)
 
 
@@ -188,6 +210,10 @@ class LegClearance:
         activation_m: pairs farther apart than this get no bound, in [m].
         horizon_s: the rows' horizon ``T``, in [s].
         acc_max: largest separating acceleration a row may demand, in [m/s^2].
+        geom_model: the MuJoCo model the capsules were taken from: with it the distances are the geoms'
+            own (exact geometry, see the module docstring); ``None``: the capsules' distances.
+        lifted_min_depth, stance_min_depth: the lifted / stance leg's capsules less than this many bodies
+            below the leg's first body are left out of the pairs.
 
     """
 
@@ -200,6 +226,9 @@ class LegClearance:
         activation_m: float = 0.1,
         horizon_s: float = 0.1,
         acc_max: float = 100.0,
+        geom_model: mujoco.MjModel | None = None,
+        lifted_min_depth: int = 0,
+        stance_min_depth: int = 0,
     ) -> None:
         self.model = model
         self.rows = int(rows)
@@ -208,6 +237,8 @@ class LegClearance:
         self.horizon_s = float(horizon_s)
         self.acc_max = float(acc_max)
         self._caps = {}
+        self._geoms: dict[str, np.ndarray] = {}
+        self._depths: dict[str, np.ndarray] = {}
         self._frames: dict[str, tuple[list[int], np.ndarray]] = {}
         for side, caps in capsules.items():
             ids = [int(model.getFrameId(c.frame)) for c in caps]
@@ -217,6 +248,8 @@ class LegClearance:
             p1 = np.array([c.p1_in_body for c in caps])
             radius = np.array([c.radius_m for c in caps])
             self._caps[side] = (ids, p0, p1, radius)
+            self._geoms[side] = np.array([c.geom for c in caps], dtype=int)
+            self._depths[side] = np.array([c.depth for c in caps], dtype=int)
             # the distinct frames (a box gives two capsules on one body), and each capsule's among them
             unique = list(dict.fromkeys(ids))
             self._frames[side] = (unique, np.array([unique.index(i) for i in ids], dtype=int))
@@ -227,7 +260,23 @@ class LegClearance:
                 ii, jj = np.meshgrid(
                     np.arange(len(self._caps[swing][0])), np.arange(len(self._caps[stance][0])), indexing="ij"
                 )
-                self._pairs[swing] = (ii.ravel(), jj.ravel())
+                ii, jj = ii.ravel(), jj.ravel()
+                keep = (self._depths[swing][ii] >= int(lifted_min_depth)) & (
+                    self._depths[stance][jj] >= int(stance_min_depth)
+                )
+                self._pairs[swing] = (ii[keep], jj[keep])
+        self._mj = geom_model
+        if geom_model is not None:
+            if any(np.any(g < 0) for g in self._geoms.values()):
+                raise ValueError("exact leg clearance needs every capsule's geom (leg_capsules gives them)")
+            self._mj_data = mujoco.MjData(geom_model)
+            # each geom's pose in its body: position (3,) and rotation (3, 3)
+            self._geom_pose = {}
+            for g in {int(x) for arr in self._geoms.values() for x in arr}:
+                rot = np.empty(9)
+                mujoco.mju_quat2Mat(rot, geom_model.geom_quat[g])
+                self._geom_pose[g] = (geom_model.geom_pos[g].copy(), rot.reshape(3, 3))
+            self._fromto = np.zeros(6)
         self.last_min_distance_m = np.inf
 
     def _world(self, data: pin.Data, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -241,7 +290,9 @@ class LegClearance:
         return ids, w0, w1, radius
 
     def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
-        """Return the ``rows`` closest (lifted, stance) capsule pairs within ``activation_m``, closest first.
+        """Return the ``rows`` closest (lifted, stance) pairs within ``activation_m``, closest first.
+
+        The pairs are the capsules', or with ``geom_model`` the geoms' (exact geometry).
 
         ``data`` holds the kinematics, Jacobians and zero-acceleration drift of this tick (after
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
@@ -254,20 +305,25 @@ class LegClearance:
         gap = pa - pb
         centre = np.linalg.norm(gap, axis=1)
         dist = centre - ra[ii] - rb[jj]
-        self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
-        chosen = []
-        for p in np.argsort(dist)[: self.rows].tolist():
-            if dist[p] > self.activation_m:
-                break
-            chosen.append(p)
+        # per chosen pair: (lifted frame, stance frame, lifted point, stance point, unit normal, distance)
+        if self._mj is None:
+            self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
+            chosen = []
+            for p in np.argsort(dist)[: self.rows].tolist():
+                if dist[p] > self.activation_m:
+                    break
+                n = gap[p] / max(float(centre[p]), 1e-9)
+                chosen.append((ia[int(ii[p])], ib[int(jj[p])], pa[p], pb[p], n, float(dist[p])))
+        else:
+            chosen = self._exact_pairs(data, swing_side, stance_side, dist, gap, centre)
         if not chosen:
             return []
         model, nv = self.model, self.model.nv
         # the two ends of each chosen pair (2 i: the lifted capsule's point, 2 i + 1: the stance one's); each
         # frame's Jacobian, drift and origin fetched once (a frame carries several capsules and pairs)
         frame_of = []
-        for p in chosen:
-            frame_of += [ia[int(ii[p])], ib[int(jj[p])]]
+        for fa, fb, *_ in chosen:
+            frame_of += [fa, fb]
         unique = list(dict.fromkeys(frame_of))
         which = [unique.index(f) for f in frame_of]
         jac_u = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in unique])  # (u, 6, nv)
@@ -278,9 +334,9 @@ class LegClearance:
         # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
         c = np.empty((len(frame_of), 6))
         geometry = []
-        for i, p in enumerate(chosen):
-            n0, n1, n2 = (gap[p] / max(float(centre[p]), 1e-9)).tolist()
-            for e, point in ((2 * i, pa[p]), (2 * i + 1, pb[p])):
+        for i, (_, _, point_a, point_b, normal, _) in enumerate(chosen):
+            n0, n1, n2 = normal.tolist()
+            for e, point in ((2 * i, point_a), (2 * i + 1, point_b)):
                 r0, r1, r2 = (point - origin_u[which[e]]).tolist()
                 c[e] = (n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0)
                 geometry.append((n0, n1, n2, r0, r1, r2))
@@ -288,7 +344,7 @@ class LegClearance:
         c_jac = np.matmul(c[:, None, :], jac_u[which])[:, 0, :]
         c_acc = np.matmul(c[:, None, :], acc_u[which][:, :, None])[:, 0, 0].tolist()
         out = []
-        for i, p in enumerate(chosen):
+        for i, pair in enumerate(chosen):
             row = np.zeros(nv)
             drift = 0.0
             for e, sign in ((2 * i, 1.0), (2 * i + 1, -1.0)):
@@ -299,8 +355,62 @@ class LegClearance:
                 w_r = w0 * r0 + w1 * r1 + w2 * r2
                 r_n = r0 * n0 + r1 * n1 + r2 * n2
                 drift += sign * (c_acc[e] + w_n * w_r - r_n * (w0 * w0 + w1 * w1 + w2 * w2))
-            out.append(PairTerms(float(dist[p]), row, float(row @ v), drift))
+            out.append(PairTerms(pair[5], row, float(row @ v), drift))
         return out
+
+    def _exact_pairs(
+        self,
+        data: pin.Data,
+        swing_side: str,
+        stance_side: str,
+        bound: np.ndarray,
+        gap: np.ndarray,
+        centre: np.ndarray,
+    ) -> list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray, float]]:
+        """Return the ``rows`` closest geom pairs by MuJoCo's exact distance (see the module docstring).
+
+        ``bound``: every capsule pair's distance (a lower bound of its geoms'), ``gap`` / ``centre`` the
+        vector / distance between the capsule pair's segments (the normal where the geoms' closest points
+        coincide).
+        """
+        ii, jj = self._pairs[swing_side]
+        ids_a, ids_b = self._caps[swing_side][0], self._caps[stance_side][0]
+        geoms_a, geoms_b = self._geoms[swing_side], self._geoms[stance_side]
+        md, fromto, placed = self._mj_data, self._fromto, set()
+        found: dict[tuple[int, int], tuple[int, int, np.ndarray, np.ndarray, np.ndarray, float]] = {}
+        best: list[float] = []  # the exact distances found, ascending
+        for p in np.argsort(bound).tolist():
+            lower = float(bound[p])
+            if lower > self.activation_m or (len(best) >= self.rows and lower >= best[self.rows - 1]):
+                break
+            i, j = int(ii[p]), int(jj[p])
+            ga, gb = int(geoms_a[i]), int(geoms_b[j])
+            if (ga, gb) in found:
+                continue
+            for g, frame in ((ga, ids_a[i]), (gb, ids_b[j])):
+                if g not in placed:
+                    body = data.oMf[frame]
+                    pos, rot = self._geom_pose[g]
+                    md.geom_xpos[g] = body.translation + body.rotation @ pos
+                    md.geom_xmat[g] = (body.rotation @ rot).ravel()
+                    placed.add(g)
+            distance = float(mujoco.mj_geomDistance(self._mj, md, ga, gb, self.activation_m, fromto))
+            if distance >= self.activation_m:
+                found[(ga, gb)] = (0, 0, gap[p], gap[p], gap[p], np.inf)  # out of reach
+                continue
+            point_a, point_b = fromto[:3].copy(), fromto[3:].copy()
+            between = point_a - point_b
+            length = float(np.linalg.norm(between))
+            # separated: from the stance point to the lifted one; overlapping: the other way
+            if length > 1e-9:
+                normal = between / length * (1.0 if distance >= 0.0 else -1.0)
+            else:
+                normal = gap[p] / max(float(centre[p]), 1e-9)
+            found[(ga, gb)] = (ids_a[i], ids_b[j], point_a, point_b, normal, distance)
+            best = sorted([*best, distance])
+        pairs = sorted((f for f in found.values() if f[5] <= self.activation_m), key=lambda f: f[5])
+        self.last_min_distance_m = pairs[0][5] if pairs else (float(bound.min()) if len(bound) else np.inf)
+        return pairs[: self.rows]
 
     def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
         """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.

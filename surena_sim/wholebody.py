@@ -52,15 +52,18 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from surena_sim.controller import BalanceCommand
-from surena_sim.leg_clearance import Capsule, LegClearance, distance_lower_bound
+from surena_sim.leg_clearance import HIP_LINKS, Capsule, LegClearance, distance_lower_bound
 from surena_sim.state import GRAVITY_MPS2
 from surena_sim.wholebody_qp import ProxQpWorkspace, TorqueMap, WbcProblem, WbcSolution
+
+if TYPE_CHECKING:
+    import mujoco
 
 _LOG = logging.getLogger(__name__)
 
@@ -95,6 +98,12 @@ class WholeBodyGains:
         leg_clearance_rows: how many closest pairs of leg capsules get a hard distance row each tick
             (:mod:`surena_sim.leg_clearance`; the legs collide in the simulation).
         leg_clearance_m: the distance those rows keep between the legs' surfaces, in [m].
+        leg_clearance_exact: with the MuJoCo model at hand, the rows' distances are the geoms' own
+            (``mj_geomDistance``; the capsules only pick the candidates) and the stance leg's hip links are
+            in the pairs; ``False``: the capsules' distances, hip links left out (the former rows, whose
+            covers of the hip-roll boxes reach 2 cm past their faces and 7 cm past their ends: the lifted
+            sole struck the stance hip-roll link on the rock at 112.5 deg, the lifted thigh on the beam at
+            157.5 deg).
         swing_clearance_m: the lifted sole's centre stays this high above the floor (a hard row), in [m].
         swing_horizon_s: the lifted-leg rows bound the acceleration so that ``s + s' T + s'' T^2 / 2``
             keeps the distance ``s``, in [s].
@@ -157,6 +166,7 @@ class WholeBodyGains:
     swing_kd: float = 40.0
     leg_clearance_rows: int = 4
     leg_clearance_m: float = 0.01
+    leg_clearance_exact: bool = True
     swing_clearance_m: float = 0.05
     swing_horizon_s: float = 0.1
     swing_acc_max: float = 100.0
@@ -817,8 +827,10 @@ class WholeBodyLayer:
         gains: task gains and weights.
         joint_range: position limits of the actuated joints, shape ``(nv - 6, 2)`` in [rad].
         flywheel_inertia: reduced-model flywheel inertia about world x, y, shape ``(2,)`` in [kg m^2].
-        leg_capsules: per side the leg's collision capsules (:func:`surena_sim.leg_clearance.leg_capsules`):
-            with them the lifted leg is kept clear of the stance leg (``None``: no such rows).
+        leg_capsules: per side the leg's collision capsules (:func:`surena_sim.leg_clearance.leg_capsules`,
+            every body of the leg): with them the lifted leg is kept clear of the stance leg (``None``: no
+            such rows).
+        leg_geom_model: the MuJoCo model the capsules come from (``gains.leg_clearance_exact``).
         leg_yaw_dofs: mask of the leg hinges about the vertical in the actuated order, shape ``(nv - 6,)``
             (``gains.w_posture_leg_yaw``; ``None``: none).
 
@@ -840,6 +852,7 @@ class WholeBodyLayer:
         flywheel_inertia: np.ndarray | None = None,
         leg_capsules: dict[str, tuple[Capsule, ...]] | None = None,
         leg_yaw_dofs: np.ndarray | None = None,
+        leg_geom_model: mujoco.MjModel | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
@@ -854,6 +867,11 @@ class WholeBodyLayer:
                 min_distance_m=g.leg_clearance_m,
                 horizon_s=g.swing_horizon_s,
                 acc_max=g.swing_acc_max,
+                geom_model=leg_geom_model if g.leg_clearance_exact else None,
+                # the hip links move with the pelvis: the lifted leg's never in a pair, the stance leg's
+                # only with exact geometry
+                lifted_min_depth=HIP_LINKS,
+                stance_min_depth=0 if g.leg_clearance_exact and leg_geom_model is not None else HIP_LINKS,
             )
         )
         self.terms = TermsComputer(model, frames, joint_damping)

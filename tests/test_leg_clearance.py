@@ -162,6 +162,100 @@ def test_capsule_distance_tracks_mujoco(models) -> None:
     assert np.all(diffs > -0.06)
 
 
+def _exact(mj, model, rows=4, activation_m=0.3):
+    caps = {s: leg_capsules(mj, f"{s}_hip_yaw_link", skip_depth=0) for s in rb.SIDES}
+    return LegClearance(
+        model, caps, rows=rows, activation_m=activation_m, geom_model=mj, lifted_min_depth=2, horizon_s=0.1
+    )
+
+
+def _leg_geoms(mj, side: str, min_depth: int) -> list[int]:
+    root = mj.body(f"{side}_hip_yaw_link").id
+    out = []
+    for g in range(mj.ngeom):
+        depth, body = 0, int(mj.geom_bodyid[g])
+        while body > 0 and body != root:
+            body, depth = int(mj.body_parentid[body]), depth + 1
+        if body == root and depth >= min_depth:
+            out.append(g)
+    return out
+
+
+def test_exact_distances_are_mujocos(models) -> None:
+    """With exact geometry the rows' distances are MuJoCo's own geom distances at the posture (its kinematics
+    from qpos, not the Pinocchio placements the rows use): the ``rows`` closest (lifted leg below the hip
+    links, every geom of the stance leg, the hip-roll box included), closest first, with the closest
+    points' normal."""
+    mj, model = models
+    lc = _exact(mj, model)
+    data, md = model.createData(), mujoco.MjData(mj)
+    rng = np.random.default_rng(5)
+    lifted, stance = _leg_geoms(mj, "left", 2), _leg_geoms(mj, "right", 0)
+    assert mj.geom("right_hip_roll_geom").id in stance and mj.geom("left_hip_roll_geom").id not in lifted
+    compared = hip = 0
+    for _ in range(40):
+        md.qpos[:] = mj.key("stand").qpos
+        for j in ("left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_roll"):
+            jj = mj.joint(j)
+            md.qpos[jj.qposadr[0]] = rng.uniform(*jj.range) * 0.7
+        mujoco.mj_forward(mj, md)
+        pin.computeAllTerms(model, data, rb.mj_to_pin_q(md.qpos.copy()), np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        got = lc.closest_pairs(data, np.zeros(model.nv), "left")
+        want = sorted(mujoco.mj_geomDistance(mj, md, a, b, 0.3, None) for a in lifted for b in stance)
+        want = [w for w in want if w < 0.3][:4]
+        assert [p.distance_m for p in got] == pytest.approx(want, abs=1e-9)
+        compared += len(got)
+        box = mj.geom("right_hip_roll_geom").id
+        hip += any(
+            w == pytest.approx(mujoco.mj_geomDistance(mj, md, a, box, 0.3, None))
+            for w in want[:1]
+            for a in lifted
+        )
+    assert compared > 40 and hip > 0  # pairs within reach, the stance hip-roll box among the closest
+
+
+def test_exact_row_predicts_the_distance_acceleration(models) -> None:
+    """The exact rows' rate and acceleration are those of MuJoCo's geom distance along a motion (finite
+    differences; the lifted leg folded, its sole 1.6 cm from the stance shank)."""
+    mj, model = models
+    lc = _exact(mj, model, rows=1)
+    md = mujoco.MjData(mj)
+    q = rb.mj_to_pin_q(mj.key("stand").qpos.copy())
+    for name, value in (("left_hip_pitch", -1.5), ("left_knee", 2.3), ("left_hip_roll", -0.1)):
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    rng = np.random.default_rng(2)
+    v = np.zeros(model.nv)
+    v[6:] = rng.normal(scale=0.3, size=model.nv - 6)
+    qdd = np.zeros(model.nv)
+    qdd[6:] = rng.normal(scale=2.0, size=model.nv - 6)
+    data = model.createData()
+    pin.computeAllTerms(model, data, q, v)
+    pin.updateFramePlacements(model, data)
+    (pair,) = lc.closest_pairs(data, v, "left")
+    lifted, stance = _leg_geoms(mj, "left", 2), _leg_geoms(mj, "right", 0)
+
+    def distance(qq):
+        md.qpos[:] = rb.pin_to_mj_q(qq)
+        mujoco.mj_kinematics(mj, md)
+        return min(mujoco.mj_geomDistance(mj, md, a, b, 1.0, None) for a in lifted for b in stance)
+
+    h = 1e-4
+    ds = [distance(pin.integrate(model, q, v * t + 0.5 * qdd * t * t)) for t in (-h, 0.0, h)]
+    assert 0.0 < pair.distance_m < 0.1
+    assert ds[1] == pytest.approx(pair.distance_m, abs=1e-9)
+    assert pair.rate_mps == pytest.approx((ds[2] - ds[0]) / (2 * h), rel=1e-3, abs=1e-5)
+    fd_acc = (ds[0] - 2 * ds[1] + ds[2]) / (h * h)
+    assert float(pair.row @ qdd) + pair.drift_mps2 == pytest.approx(fd_acc, rel=0.05, abs=0.05)
+
+
+def test_exact_mode_needs_the_capsules_geoms(models) -> None:
+    mj, model = models
+    caps = {s: tuple(c._replace(geom=-1) for c in leg_capsules(mj, f"{s}_hip_yaw_link")) for s in rb.SIDES}
+    with pytest.raises(ValueError, match="geom"):
+        LegClearance(model, caps, geom_model=mj)
+
+
 def test_the_legs_collide_in_the_model(models) -> None:
     """Left and right leg geoms make contacts when they overlap (they passed through each other before)."""
     mj, _ = models

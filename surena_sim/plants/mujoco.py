@@ -380,9 +380,11 @@ class MujocoPlant:
             joint_range=joint_range,
             flywheel_inertia=np.asarray(self.robot.flywheel_inertia_kgm2),
             leg_capsules={
-                s: leg_capsules(m, m.body(m.joint(robot.leg(s).joints[0]).bodyid[0]).name) for s in SIDES
+                s: leg_capsules(m, m.body(m.joint(robot.leg(s).joints[0]).bodyid[0]).name, skip_depth=0)
+                for s in SIDES
             },
             leg_yaw_dofs=yaws,
+            leg_geom_model=m,
         )
 
     def inner_sole_corners(self, side: str) -> np.ndarray:
