@@ -140,6 +140,23 @@ class FlywheelLimits:
         """
         return self._norm(angle_rad, self.angle_rad, self.angle_shape, self.angle_negative_rad)
 
+    def angle_left_rad(self, angle_rad: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+        """How far each axis may lean, each sign, with the other axis where ``angle_rad`` has it.
+
+        ``angle_rad``: the current ``[roll, pitch]``, in [rad]. Returns ``(towards +, towards -)``, each
+        ``(roll, pitch)`` magnitudes in [rad]: the axis's own limit of that sign (box), or where the disc
+        (an ellipse, each sign's own semi-axes) meets that sign's half-line at the other axis's current
+        angle (0 once the other axis alone is past the disc).
+        """
+        value = np.asarray(angle_rad, dtype=float)[:2]
+        pos, neg = self.angle_rad, self.angle_toward_negative_rad
+        if self.angle_shape == "box":
+            return (pos[0], pos[1]), (neg[0], neg[1])
+        # the other component's share of the disc, each measured against the limit of its own sign
+        share = [abs(float(value[k])) / (pos[k] if value[k] >= 0 else neg[k]) for k in (0, 1)]
+        room = [math.sqrt(max(0.0, 1.0 - share[1 - k] ** 2)) for k in (0, 1)]
+        return (pos[0] * room[0], pos[1] * room[1]), (neg[0] * room[0], neg[1] * room[1])
+
     def clip_torque(self, torque_Nm: np.ndarray) -> np.ndarray:
         """Return ``torque_Nm`` ([Hdot_x, Hdot_y]) brought inside the torque limit, shape ``(2,)``.
 

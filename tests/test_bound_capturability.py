@@ -213,3 +213,21 @@ def test_two_sided_angle_limits_take_the_lean_the_push_asks_for():
     for angle, roll in ((90.0, 1.1), (270.0, 1.4)):
         d = flywheel_cp_margin(190.0, roll, 11.0, 98.0, 9.81, w)
         assert capturability_bound(robot, ROCK, angle, 0.05).total_margin_m == pytest.approx(d, rel=1e-6)
+
+
+def test_angle_left_is_the_disc_at_the_other_axis_angle():
+    """Closed form: a box leaves each axis its own limit; a disc (an ellipse with each sign's semi-axes)
+    leaves ``L sqrt(1 - s^2)``, ``s`` the other axis's share of its own sign's limit."""
+    box = FlywheelLimits(angle_rad=(1.0, 0.8), angle_shape="box", angle_negative_rad=(0.6, 0.8))
+    assert box.angle_left_rad(np.array([0.5, -0.7])) == ((1.0, 0.8), (0.6, 0.8))
+    disc = FlywheelLimits(angle_rad=(1.0, 0.8), angle_shape="disc", angle_negative_rad=(0.6, 0.8))
+    (pos, neg) = disc.angle_left_rad(np.array([0.0, 0.0]))
+    assert pos == pytest.approx((1.0, 0.8)) and neg == pytest.approx((0.6, 0.8))
+    # roll -0.3 (half its negative limit 0.6), pitch +0.4 (half of 0.8): each axis keeps sqrt(3) / 2
+    (pos, neg) = disc.angle_left_rad(np.array([-0.3, 0.4]))
+    k = math.sqrt(0.75)
+    assert pos == pytest.approx((1.0 * k, 0.8 * k)) and neg == pytest.approx((0.6 * k, 0.8 * k))
+    # the point it names is on the disc: the roll left at that pitch gives angle_ratio 1
+    assert disc.angle_ratio(np.array([pos[0], 0.4])) == pytest.approx(1.0)
+    # the other axis alone past the disc leaves nothing
+    assert disc.angle_left_rad(np.array([0.0, 0.9]))[0][0] == 0.0

@@ -7,6 +7,7 @@ import pytest
 from surena_controllers.cp_mpc import CpMpcController
 from surena_controllers.cp_mpc.qp import INF, ProxQpWorkspace, QpData
 
+from surena_sim.errors import ControllerError
 from surena_sim.state import RobotParams
 
 daqp = pytest.importorskip("daqp")
@@ -255,3 +256,47 @@ def test_a_rising_theta_offset_makes_the_plan_lean_less():
     assert ends["none"].max() > 0.05  # the CP error made it lean
     assert ends["rising"].max() < ends["none"].max()
     assert ends["rising"][-1] < ends["none"][-1] - 0.05
+
+
+def _receding_return(room_rad: float, seconds: float, cap: tuple[float, float] = (1.2, 1.2)) -> np.ndarray:
+    """The x axis's receding-horizon plan, re-solved every 10 ms on a point support from rest with the torso
+    leaning -0.318 rad beyond a 0.13 rad bound (a split that gives the pitch little; ``cap`` the lean the
+    robot's limits leave), each solve starting from its own plan's state 10 ms on; returns the angle after
+    each re-solve."""
+    ctl = CpMpcController({"flywheel_return_room": room_rad}, ROBOT)
+    axis = ctl.axes[0]
+    knots = ctl.knot_times_s
+    x = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.318])
+    workspace = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in)
+    angles = []
+    for _ in range(round(seconds / 0.01)):
+        d = axis.qp.build(
+            x, 0.0, (0.0, 0.0), angle_rad=(0.13, 0.13), terminal_cop_bounds=(0.0, 0.0), room_cap_rad=cap
+        )
+        plan = axis.qp.unscale(workspace.solve(d).z, x)
+        # the plan leans further than now by the room at most (1 mrad at least), never past the cap
+        # (bounded at every other knot: between them within the 0.02 rad margin)
+        bound = max(0.13, -x[6] + 1e-3, min(-x[6] + room_rad, cap[0]))
+        assert np.all(plan.states[:, 6] >= -bound - 0.02)
+        states = np.vstack([x, plan.states])
+        x = np.array([np.interp(0.01, knots, states[:, j]) for j in range(states.shape[1])])
+        angles.append(x[6])
+    return np.array(angles)
+
+
+def test_return_room_lets_a_lean_past_its_bound_start_back_at_once():
+    """On a point the return from a lean starts with a turn further into it. Bounded at the current angle
+    (1 mrad of room) the plan can only creep there and puts the return at the end of its horizon; with
+    0.05 rad it turns at once and is within 0.1 rad by 1.5 s."""
+    tight = _receding_return(1e-3, 1.5)
+    roomy = _receding_return(0.05, 1.5)
+    assert abs(tight[99]) > 0.3 and abs(tight[-1]) > 0.15  # still leaning after 1 s, halfway at 1.5 s
+    assert abs(roomy[99]) < 0.25 and abs(roomy[-1]) < 0.1
+    assert roomy.min() < -0.318 - 0.01  # it did turn further in first
+    # the room never reaches past the robot's own lean: capped at the current angle, it is the tight plan
+    np.testing.assert_allclose(_receding_return(0.05, 0.3, cap=(0.3, 0.3)), tight[:30], atol=1e-9)
+
+
+def test_return_room_must_be_positive():
+    with pytest.raises(ControllerError, match="flywheel_return_room"):
+        CpMpcController({"flywheel_return_room": 0.0}, ROBOT)

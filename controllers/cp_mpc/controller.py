@@ -202,6 +202,14 @@ class CpMpcParams:
             upper body is near upright, held otherwise (diagonal before the first push).
         flywheel_angle_margin: the plan keeps ``|theta| <= flywheel_angle_limit - margin`` at its knots, in
             [rad] (the angle between knots and the push estimate's lag overshoot slightly).
+        flywheel_return_room: an angle near or past the plan's bound (a lean beyond what the split gives
+            this axis) is bounded at the current angle plus this, in [rad], but never past the lean the
+            robot's own limits leave the axis (the whole disc, less the other axis's current share). The
+            return from a lean on a point contact starts with a turn further into it; bounded at the
+            current angle the plan could not make that turn and put the return at the end of its horizon
+            at every re-solve. Default 1 mrad (the former fixed relaxation); 0.05 lifted the full-body rock
+            map's min to 0.81 but changes beam runs not yet mapped
+            (``docs/sweeps/2026-12-24-exact-clearance``).
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
             2 halves them; the smooth angle between bounded knots stays within the margin).
         terminal_cop_margin: the plan's last CoP knot (where the ``"capturable"`` terminal puts the CP) keeps
@@ -264,6 +272,7 @@ class CpMpcParams:
     torque_limit_shape: str | None = None
     angle_limit_shape: str | None = None
     flywheel_angle_margin: float = 0.02
+    flywheel_return_room: float = 1e-3
     flywheel_angle_stride: int = 2
     terminal_cop_margin: float = 0.02
     w_cp: tuple[float, float] | None = None
@@ -366,6 +375,8 @@ class CpMpcParams:
             raise ValueError(f"flywheel_rate_residual must be >= 0, got {self.flywheel_rate_residual}")
         if self.terminal_cop_margin < 0:
             raise ValueError(f"terminal_cop_margin must be >= 0, got {self.terminal_cop_margin}")
+        if not self.flywheel_return_room > 0:
+            raise ValueError(f"flywheel_return_room must be > 0, got {self.flywheel_return_room}")
         if self.flywheel_angle_stride < 1:
             raise ValueError(f"flywheel_angle_stride must be >= 1, got {self.flywheel_angle_stride}")
         if self.eps_abs <= 0 or self.max_iter < 1:
@@ -491,6 +502,7 @@ class CpMpcController(BalanceController):
                 self.terminal,
                 reference_step_s=p.step,
                 angle_stride=p.flywheel_angle_stride,
+                return_room_rad=p.flywheel_return_room,
             )
             workspace = ProxQpWorkspace(qp.n_z, qp.n_eq, qp.n_in, eps_abs=p.eps_abs, max_iter=p.max_iter)
             axes.append(_AxisSolver(i, model, prediction, qp, workspace))
@@ -606,6 +618,19 @@ class CpMpcController(BalanceController):
         residual = axis_rate - float(x0[H_STATE]) / ax.model.inertia_kgm2
         return residual * self._residual_gain_s
 
+    def _room_caps(self, estimate: StateEstimate, margin: float) -> tuple[tuple[float, float], ...] | None:
+        """Per CP axis ``(below, above)``: the lean the robot's limits leave it (``flywheel_return_room``).
+
+        In the axis states' signs (the x axis's is the pitch, the y axis's minus the roll), the margin off.
+        """
+        if not self.with_flywheel:
+            return None
+        tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
+        positive, negative = self.limits.angle_left_rad(tilt)
+        x_axis = (negative[1] - margin, positive[1] - margin)
+        y_axis = (positive[0] - margin, negative[0] - margin)
+        return x_axis, y_axis
+
     def _solve(self, estimate: StateEstimate, force: np.ndarray, t: float) -> dict[str, float]:
         support = self.usable_support(estimate.support)
         lo, hi = support.bounds()
@@ -615,6 +640,7 @@ class CpMpcController(BalanceController):
         margin = self.params.flywheel_angle_margin
         inward = np.minimum(0.0 if self.params.paper else self.params.terminal_cop_margin, 0.25 * (hi - lo))
         total_us, iters, slack, angle_slack, status = 0.0, 0, 0.0, 0.0, 0
+        caps = self._room_caps(estimate, margin)
         for ax in self.axes:
             i = ax.index
             x0 = self._axis_state(estimate, i, force)
@@ -629,6 +655,7 @@ class CpMpcController(BalanceController):
                 ),
                 terminal_cop_bounds=(float(lo[i] + inward[i]), float(hi[i] - inward[i])),
                 theta_offset=self._theta_offset(estimate, ax, x0),
+                room_cap_rad=None if caps is None else caps[i],
             )
             if self.record_qps:
                 self.recorded_qps.append((i, data))

@@ -161,6 +161,8 @@ class AxisQp:
         terminal: one of :data:`TERMINALS`.
         reference_step_s: ``T_ref`` of the per-step weights ``rho_k = T_k / T_ref``, in [s].
         angle_stride: bound the flywheel angle at every ``angle_stride``-th knot only (fewer rows).
+        return_room_rad: an angle near or past its bound is bounded at ``|theta_0|`` plus this, within
+            the physical lean :meth:`build` is given, in [rad].
         objective_scale: factor on the scaled objective (after the unit-diagonal scaling); smaller values
             keep the multipliers of nearly active constraints small, which ProxQP's augmented Lagrangian
             needs near the edge of capturability (1e-2: a few warm iterations; thousands at 1 near the edge).
@@ -176,6 +178,7 @@ class AxisQp:
         reference_step_s: float = 0.05,
         objective_scale: float = 1e-2,
         angle_stride: int = 1,
+        return_room_rad: float = 1e-3,
     ) -> None:
         if terminal not in TERMINALS:
             raise ValueError(f"terminal must be one of {TERMINALS}, got {terminal!r}")
@@ -183,6 +186,7 @@ class AxisQp:
         self.weights = weights
         self.limits = limits
         self.terminal = terminal
+        self.return_room_rad = float(return_room_rad)
         pr = prediction
         N, n, m = pr.n_steps, pr.n_states, pr.n_inputs
         self.flywheel = n >= 7
@@ -315,6 +319,7 @@ class AxisQp:
         angle_rad: float | tuple[float, float] | None = None,
         terminal_cop_bounds: tuple[float, float] | None = None,
         theta_offset: np.ndarray | None = None,
+        room_cap_rad: tuple[float, float] | None = None,
     ) -> QpData:
         """Return the scaled QP for the initial state ``x0``.
 
@@ -328,6 +333,9 @@ class AxisQp:
         ends with the CP on the edge and the flywheel at its angle limit ends where neither can move).
         ``theta_offset``, shape ``(N,)`` in [rad], is added to the predicted flywheel angle at each knot
         (the part of the angle's motion the model's ``H / I`` does not predict), in the cost and the bounds.
+        An angle already near or past its bound is bounded at ``|theta_0|`` plus ``return_room_rad`` (at
+        least 1 mrad), but never past ``room_cap_rad`` ``(below, above)`` [rad] (the physical lean left to
+        this axis, where the bound is a split of it; ``None``: no room beyond 1 mrad).
         """
         g = self._g_lin.copy()
         g[: self.n_u] += self._g_x @ x0 - self._g_r * xi_ref
@@ -358,8 +366,10 @@ class AxisQp:
             else:
                 below = above = float(angle_rad)
             theta0 = float(x0[THETA])
-            above = max(above, theta0 + 1e-3)
-            below = max(below, -theta0 + 1e-3)
+            cap_below, cap_above = (-INF, -INF) if room_cap_rad is None else room_cap_rad
+            room = self.return_room_rad
+            above = max(above, theta0 + 1e-3, min(theta0 + room, cap_above))
+            below = max(below, -theta0 + 1e-3, min(-theta0 + room, cap_below))
             nk = len(fth)
             l_si = np.concatenate([np.full(nk, -INF), -below - fth])
             u_si = np.concatenate([above - fth, np.full(nk, INF)])
