@@ -321,14 +321,14 @@ def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
 
 
 def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips() -> None:
-    """636 N at 135 deg on the rock (hip strategy; the sole slips 4.6 mm over the rock and rolls; -45 deg
-    slipped 6 mm until the hip yaws held their posture, 3.7 mm since; 620 N forward did before the flywheel
-    was measured from the joints): with ideal sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM
-    velocity) of the simulator's truth over the push and the second after it. Measuring the slipping sole
-    point's velocity as zero gave 7 mm / 83 mm/s."""
+    """679 N at 315 deg on the rock (hip strategy; the sole slips 5.4 mm over the rock and rolls; 636 N at
+    135 deg slipped 4.6 mm until the leg clearance used the geoms' exact distances, 1 mm since): with ideal
+    sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM velocity) of the simulator's truth over the
+    push and the second after it. Measuring the slipping sole point's velocity as zero gave 7 mm / 83 mm/s
+    (at 636 N, 135 deg)."""
     result = run(
         "paper-rock",
-        overrides=["push.0.force=[-450.0, 450.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
+        overrides=["push.0.force=[480.0, -480.0, 0.0]", "duration=2.0", "sim.allow_short=true"],
         write_outputs=False,
     )
     s = result.summary
