@@ -28,6 +28,7 @@ they move with the pelvis.
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import NamedTuple
 
@@ -238,7 +239,7 @@ class LegClearance:
         self.acc_max = float(acc_max)
         self._caps = {}
         self._geoms: dict[str, np.ndarray] = {}
-        self._depths: dict[str, np.ndarray] = {}
+        depths: dict[str, np.ndarray] = {}
         self._frames: dict[str, tuple[list[int], np.ndarray]] = {}
         for side, caps in capsules.items():
             ids = [int(model.getFrameId(c.frame)) for c in caps]
@@ -249,7 +250,7 @@ class LegClearance:
             radius = np.array([c.radius_m for c in caps])
             self._caps[side] = (ids, p0, p1, radius)
             self._geoms[side] = np.array([c.geom for c in caps], dtype=int)
-            self._depths[side] = np.array([c.depth for c in caps], dtype=int)
+            depths[side] = np.array([c.depth for c in caps], dtype=int)
             # the distinct frames (a box gives two capsules on one body), and each capsule's among them
             unique = list(dict.fromkeys(ids))
             self._frames[side] = (unique, np.array([unique.index(i) for i in ids], dtype=int))
@@ -261,8 +262,8 @@ class LegClearance:
                     np.arange(len(self._caps[swing][0])), np.arange(len(self._caps[stance][0])), indexing="ij"
                 )
                 ii, jj = ii.ravel(), jj.ravel()
-                keep = (self._depths[swing][ii] >= int(lifted_min_depth)) & (
-                    self._depths[stance][jj] >= int(stance_min_depth)
+                keep = (depths[swing][ii] >= int(lifted_min_depth)) & (
+                    depths[stance][jj] >= int(stance_min_depth)
                 )
                 self._pairs[swing] = (ii[keep], jj[keep])
         self._mj = geom_model
@@ -377,7 +378,8 @@ class LegClearance:
         ids_a, ids_b = self._caps[swing_side][0], self._caps[stance_side][0]
         geoms_a, geoms_b = self._geoms[swing_side], self._geoms[stance_side]
         md, fromto, placed = self._mj_data, self._fromto, set()
-        found: dict[tuple[int, int], tuple[int, int, np.ndarray, np.ndarray, np.ndarray, float]] = {}
+        # per geom pair: its chosen-pair tuple, or None when out of reach
+        found: dict[tuple[int, int], tuple[int, int, np.ndarray, np.ndarray, np.ndarray, float] | None] = {}
         best: list[float] = []  # the exact distances found, ascending
         for p in np.argsort(bound).tolist():
             lower = float(bound[p])
@@ -396,7 +398,7 @@ class LegClearance:
                     placed.add(g)
             distance = float(mujoco.mj_geomDistance(self._mj, md, ga, gb, self.activation_m, fromto))
             if distance >= self.activation_m:
-                found[(ga, gb)] = (0, 0, gap[p], gap[p], gap[p], np.inf)  # out of reach
+                found[(ga, gb)] = None
                 continue
             point_a, point_b = fromto[:3].copy(), fromto[3:].copy()
             between = point_a - point_b
@@ -407,8 +409,8 @@ class LegClearance:
             else:
                 normal = gap[p] / max(float(centre[p]), 1e-9)
             found[(ga, gb)] = (ids_a[i], ids_b[j], point_a, point_b, normal, distance)
-            best = sorted([*best, distance])
-        pairs = sorted((f for f in found.values() if f[5] <= self.activation_m), key=lambda f: f[5])
+            bisect.insort(best, distance)
+        pairs = sorted((f for f in found.values() if f is not None), key=lambda f: f[5])
         self.last_min_distance_m = pairs[0][5] if pairs else (float(bound.min()) if len(bound) else np.inf)
         return pairs[: self.rows]
 

@@ -857,6 +857,7 @@ class WholeBodyLayer:
         self.gains = gains or WholeBodyGains()
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
         g = self.gains
+        exact = g.leg_clearance_exact and leg_geom_model is not None
         self.leg_clearance = (
             None
             if leg_capsules is None or g.leg_clearance_rows <= 0
@@ -867,11 +868,11 @@ class WholeBodyLayer:
                 min_distance_m=g.leg_clearance_m,
                 horizon_s=g.swing_horizon_s,
                 acc_max=g.swing_acc_max,
-                geom_model=leg_geom_model if g.leg_clearance_exact else None,
+                geom_model=leg_geom_model if exact else None,
                 # the hip links move with the pelvis: the lifted leg's never in a pair, the stance leg's
                 # only with exact geometry
                 lifted_min_depth=HIP_LINKS,
-                stance_min_depth=0 if g.leg_clearance_exact and leg_geom_model is not None else HIP_LINKS,
+                stance_min_depth=0 if exact else HIP_LINKS,
             )
         )
         self.terms = TermsComputer(model, frames, joint_damping)

@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from surena_sim import robot as rb
-from surena_sim.leg_clearance import LegClearance, closest_points, leg_capsules
+from surena_sim.leg_clearance import HIP_LINKS, LegClearance, _depth_below, closest_points, leg_capsules
 
 
 def _brute(a0, a1, b0, b1, n=801):
@@ -165,20 +165,20 @@ def test_capsule_distance_tracks_mujoco(models) -> None:
 def _exact(mj, model, rows=4, activation_m=0.3):
     caps = {s: leg_capsules(mj, f"{s}_hip_yaw_link", skip_depth=0) for s in rb.SIDES}
     return LegClearance(
-        model, caps, rows=rows, activation_m=activation_m, geom_model=mj, lifted_min_depth=2, horizon_s=0.1
+        model,
+        caps,
+        rows=rows,
+        activation_m=activation_m,
+        geom_model=mj,
+        lifted_min_depth=HIP_LINKS,
+        horizon_s=0.1,
     )
 
 
 def _leg_geoms(mj, side: str, min_depth: int) -> list[int]:
     root = mj.body(f"{side}_hip_yaw_link").id
-    out = []
-    for g in range(mj.ngeom):
-        depth, body = 0, int(mj.geom_bodyid[g])
-        while body > 0 and body != root:
-            body, depth = int(mj.body_parentid[body]), depth + 1
-        if body == root and depth >= min_depth:
-            out.append(g)
-    return out
+    depths = [_depth_below(mj, int(mj.geom_bodyid[g]), root) for g in range(mj.ngeom)]
+    return [g for g, d in enumerate(depths) if d is not None and d >= min_depth]
 
 
 def test_exact_distances_are_mujocos(models) -> None:
@@ -190,7 +190,7 @@ def test_exact_distances_are_mujocos(models) -> None:
     lc = _exact(mj, model)
     data, md = model.createData(), mujoco.MjData(mj)
     rng = np.random.default_rng(5)
-    lifted, stance = _leg_geoms(mj, "left", 2), _leg_geoms(mj, "right", 0)
+    lifted, stance = _leg_geoms(mj, "left", HIP_LINKS), _leg_geoms(mj, "right", 0)
     assert mj.geom("right_hip_roll_geom").id in stance and mj.geom("left_hip_roll_geom").id not in lifted
     compared = hip = 0
     for _ in range(40):
@@ -233,7 +233,7 @@ def test_exact_row_predicts_the_distance_acceleration(models) -> None:
     pin.computeAllTerms(model, data, q, v)
     pin.updateFramePlacements(model, data)
     (pair,) = lc.closest_pairs(data, v, "left")
-    lifted, stance = _leg_geoms(mj, "left", 2), _leg_geoms(mj, "right", 0)
+    lifted, stance = _leg_geoms(mj, "left", HIP_LINKS), _leg_geoms(mj, "right", 0)
 
     def distance(qq):
         md.qpos[:] = rb.pin_to_mj_q(qq)

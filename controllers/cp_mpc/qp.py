@@ -37,6 +37,8 @@ from surena_sim.proxsuite_build import proxqp
 
 TERMINALS = ("paper", "capturable")
 INF = 1e20
+MIN_ANGLE_ROOM_RAD = 1e-3
+"""An angle at or past its bound is always allowed this much further, in [rad] (the return room's floor)."""
 SLACK_UNIT = 1e-3  # scaled slack variables are in [mm] / [mrad] / [mN m]
 
 
@@ -178,7 +180,7 @@ class AxisQp:
         reference_step_s: float = 0.05,
         objective_scale: float = 1e-2,
         angle_stride: int = 1,
-        return_room_rad: float = 1e-3,
+        return_room_rad: float = MIN_ANGLE_ROOM_RAD,
     ) -> None:
         if terminal not in TERMINALS:
             raise ValueError(f"terminal must be one of {TERMINALS}, got {terminal!r}")
@@ -368,8 +370,8 @@ class AxisQp:
             theta0 = float(x0[THETA])
             cap_below, cap_above = (-INF, -INF) if room_cap_rad is None else room_cap_rad
             room = self.return_room_rad
-            above = max(above, theta0 + 1e-3, min(theta0 + room, cap_above))
-            below = max(below, -theta0 + 1e-3, min(-theta0 + room, cap_below))
+            above = max(above, theta0 + MIN_ANGLE_ROOM_RAD, min(theta0 + room, cap_above))
+            below = max(below, -theta0 + MIN_ANGLE_ROOM_RAD, min(-theta0 + room, cap_below))
             nk = len(fth)
             l_si = np.concatenate([np.full(nk, -INF), -below - fth])
             u_si = np.concatenate([above - fth, np.full(nk, INF)])
