@@ -172,6 +172,7 @@ def test_push_estimator_uses_the_measurement_an_estimate_carries():
     np.testing.assert_allclose(est.update(e2), 0.0, atol=1e-9)  # momentum unchanged, GRF = weight
 
 
+@pytest.mark.slow
 def test_a_beam_push_is_estimated_from_the_sensors_while_the_sole_slides():
     """500 N across the beam for 0.05 s (the right sole slides over the beam, > 2 mm, while the upper body
     swings; 400 N did until the hip yaws held their posture, 0.8 mm since): the cp_mpc push estimate from

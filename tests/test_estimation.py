@@ -74,6 +74,7 @@ def test_quiet_stance_estimate_tracks_the_truth_and_never_reads_the_free_joint()
     np.testing.assert_array_equal(readings.joint_position_rad, again.joint_position_rad)
 
 
+@pytest.mark.slow
 def test_paper_rock_recovers_with_the_estimator_and_the_estimate_follows_the_rolling_foot() -> None:
     """The default estimator on the rock (the foot rolls on a point): recovered with the ground-truth verdict,
     CoM error < 5 mm, base tilt error < 5 mrad over the run. (Since the lifted leg turns with the pelvis the

@@ -172,6 +172,7 @@ def _only_the_short_end_fails(summary: dict) -> None:
     assert not failed, summary["failure"]
 
 
+@pytest.mark.slow
 def test_ft_momentum_rate_matches_pinocchio_on_the_simulated_state_through_a_paper_push() -> None:
     """The oracle run of paper-rock (MuJoCo's state, Pinocchio's momentum on it, noise-free F/T): the F/T
     ground reaction plus weight plus the push is the finite difference of the linear momentum within 1 N,
@@ -197,6 +198,7 @@ def test_ft_momentum_rate_matches_pinocchio_on_the_simulated_state_through_a_pap
     assert np.abs(angular).max() < 0.5, np.abs(angular).max()
 
 
+@pytest.mark.slow
 def test_noise_free_sensors_fused_estimate_tracks_the_truth_on_quiet_stance_and_a_paper_push() -> None:
     """Ideal sensors on paper-rock with the default tuning (the F/T path carries the velocity; the kinematic
     velocity is trusted to 0.03 m/s only): no check fails in the 3.5 s run but the end-state tilt; the CoM

@@ -56,6 +56,7 @@ def test_paper_rock_recovers_from_the_mirrored_push() -> None:
     assert s["max_cmp_outside_support_m"] > 0.02
 
 
+@pytest.mark.slow
 def test_a_sideways_rock_push_does_not_roll_the_stance_foot() -> None:
     """On the rock point the ground takes no moment, so the stance ankle's torque only holds the foot.
 
@@ -114,6 +115,7 @@ def test_paper_lumber_recovers_with_the_lateral_hip_strategy() -> None:
     assert np.nanmax(np.abs(cmp_y)) > half_width + 0.01
 
 
+@pytest.mark.slow
 def test_floor_push_at_67_5_deg_uses_the_hip_strategy_to_bring_the_cp_back() -> None:
     """Both feet, 1363 N for 0.05 s along 67.5 deg (0.65 of the bound): the CP reaches the left sole's edge;
     the lateral hip strategy must bring it back to the reference within 2 s of the push.

@@ -109,6 +109,7 @@ def test_a_diagonal_push_splits_the_disc_and_stays_inside_it():
     assert not boxed.recovered() and "angle limit" in (boxed.failure or "")
 
 
+@pytest.mark.slow
 def test_after_a_push_near_the_limit_the_cp_comes_back_within_3_s():
     """0.88 of the bound on the floor: the hip strategy leaves the CP near the edge with the flywheel leaning;
     the default weights bring the CP back (within 2 cm) 3 s after the push. Table I's CP and torque-rate

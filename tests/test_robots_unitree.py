@@ -74,6 +74,7 @@ def test_registered_name_and_path_give_the_same_model():
     assert a.mjcf_xml == b.mjcf_xml and a.legs == b.legs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["unitree_g1", "unitree_h1"])
 def test_quiet_stance_on_the_floor_short(tmp_path, name):
     result = run("quiet-stance", overrides=[f"robot.name={name}", "duration=2.5"], out_dir=tmp_path)
@@ -82,6 +83,7 @@ def test_quiet_stance_on_the_floor_short(tmp_path, name):
     assert s["final_cp_error_m"] < 0.005 and s["max_torso_tilt_rad"] < 0.05 and s["foot_slip_m"] < 1e-3
 
 
+@pytest.mark.slow
 def test_run_with_a_g1_path_from_the_cli(tmp_path, capsys):
     out = tmp_path / "out"
     code = main(

@@ -216,6 +216,7 @@ def test_every_bundled_scenario_recovers_on_the_lipm_plant(name):
         assert s["max_cp_error_m"] > 0.005
 
 
+@pytest.mark.slow
 def test_same_scenario_and_seed_give_identical_trace_on_lipm(tmp_path):
     """Bit-identical with a controller that has no QP (ankle_cp), sensor noise drawn from the seed."""
     args = {
@@ -284,6 +285,7 @@ def test_every_bundled_scenario_runs_on_the_mujoco_plant(name):
         assert s["push_impulse_Ns"] == pytest.approx(list(np.asarray(push.force) * push.duration), rel=1e-6)
 
 
+@pytest.mark.slow
 def test_same_scenario_and_seed_reproduce_on_mujoco(tmp_path):
     """Same seed, same trace, bit for bit (MuJoCo is deterministic, ProxQP's plain build too)."""
     args = {"overrides": _short("paper-rock"), "progress": False, "seed": 1, "write_outputs": False}

@@ -31,6 +31,7 @@ def cli(*args: str, **kw) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_outputs_have_the_contract_columns_and_bound(tmp_path) -> None:
     out = tmp_path / "sweep"
     code = main([*ROCK, "--angles", "0,90", "--tolerance", "25", "--backend", "serial", "--out", str(out)])
@@ -91,6 +92,7 @@ def test_dask_cluster_gives_the_serial_answer(tmp_path) -> None:
     ]
 
 
+@pytest.mark.slow
 def test_dask_without_scheduler_starts_a_local_cluster_with_the_serial_answer(tmp_path) -> None:
     args = [*ROCK, "--angles", "45,200", "--tolerance", "40"]
     serial = cli(*args, "--backend", "serial", "--out", str(tmp_path / "s"))
@@ -179,6 +181,7 @@ def test_vary_bad_value_is_one_line_exit_2_and_writes_nothing(vary, message, tmp
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_vary_writes_robustness_per_value_and_resumes(tmp_path, capsys) -> None:
     """Two values of the torque limit on the lipm plant: robustness.csv has one row per value with the
     per-direction ratios of each value's own stress.csv, and a --resume reuses every run."""
@@ -199,6 +202,7 @@ def test_vary_writes_robustness_per_value_and_resumes(tmp_path, capsys) -> None:
     assert capsys.readouterr().out.count("(0 runs simulated") == 2
 
 
+@pytest.mark.slow
 def test_vary_on_the_process_backend_runs_every_value(tmp_path) -> None:
     """Each value's sweep closes its backend: the next value must get a fresh pool, not a shut one."""
     out = tmp_path / "rob"

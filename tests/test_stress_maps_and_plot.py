@@ -5,6 +5,8 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 from surena_sim import docs_maps
 
 
@@ -56,6 +58,7 @@ def _rock_rows(ratios_md) -> list[str]:
     return [line for line in ratios_md.read_text().splitlines() if line.startswith("| rock |")]
 
 
+@pytest.mark.slow
 def test_docs_maps_regenerates_figures_and_ratios(tmp_path) -> None:
     code = docs_maps.main(
         [

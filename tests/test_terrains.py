@@ -72,6 +72,7 @@ def test_mat_footprint_is_the_sole_rectangle():
     assert xs[-1] - xs[0] == pytest.approx(0.25, abs=1e-4)  # the 25 cm sole
 
 
+@pytest.mark.slow
 def test_quiet_stance_on_the_mat(tmp_path):
     from surena_sim.runner import run
 

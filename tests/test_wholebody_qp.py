@@ -129,6 +129,7 @@ def test_solution_matches_a_second_solver() -> None:
     np.testing.assert_allclose(out.forces_in_world.reshape(-1), (x * scale)[plant.wbc.nv :], atol=0.5)
 
 
+@pytest.mark.slow
 def test_failed_solve_falls_back_to_decayed_torques_and_never_nan(monkeypatch: pytest.MonkeyPatch) -> None:
     """An injected solver failure returns the last good torques times the decay, counted, finite; a NaN state
     is a failed solve too (nothing non-finite reaches MuJoCo)."""

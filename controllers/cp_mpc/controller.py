@@ -63,7 +63,6 @@ from surena_controllers.cp_mpc.model import (
 )
 from surena_controllers.cp_mpc.model import H as H_STATE
 from surena_controllers.cp_mpc.qp import (
-    MIN_ANGLE_ROOM_RAD,
     TERMINALS,
     AxisLimits,
     AxisPlan,
@@ -208,9 +207,9 @@ class CpMpcParams:
             robot's own limits leave the axis (the whole disc, less the other axis's current share). The
             return from a lean on a point contact starts with a turn further into it; bounded at the
             current angle the plan could not make that turn and put the return at the end of its horizon
-            at every re-solve. Default 1 mrad (the former fixed relaxation); 0.05 lifted the full-body rock
-            map's min to 0.83 but changes beam runs not yet mapped
-            (``docs/sweeps/2026-12-24-exact-clearance``).
+            at every re-solve. Default 0.05 rad: it lifted the full-body rock map's min from 0.73 to 0.83
+            and kept the beam's and the floor's >= 0.81 (``docs/sweeps/2026-12-24-exact-clearance``);
+            ``qp.MIN_ANGLE_ROOM_RAD`` (1 mrad) is the former fixed relaxation.
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
             2 halves them; the smooth angle between bounded knots stays within the margin).
         terminal_cop_margin: the plan's last CoP knot (where the ``"capturable"`` terminal puts the CP) keeps
@@ -273,7 +272,7 @@ class CpMpcParams:
     torque_limit_shape: str | None = None
     angle_limit_shape: str | None = None
     flywheel_angle_margin: float = 0.02
-    flywheel_return_room: float = MIN_ANGLE_ROOM_RAD
+    flywheel_return_room: float = 0.05
     flywheel_angle_stride: int = 2
     terminal_cop_margin: float = 0.02
     w_cp: tuple[float, float] | None = None
