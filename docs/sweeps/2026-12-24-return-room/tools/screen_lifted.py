@@ -3,13 +3,21 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 def one(args):
     scen, angle, force, cfg = args
-    if cfg == "lifted":
+    if cfg in ("lifted", "lifted_nohiphip"):
+        import numpy as np
         from surena_sim import leg_clearance
         orig = leg_clearance.LegClearance.__init__
-        def init(self, *a, **kw):
+        def init(self, model, capsules, *a, **kw):
             if kw.get("geom_model") is not None:
                 kw["lifted_min_depth"] = 0
-            orig(self, *a, **kw)
+            orig(self, model, capsules, *a, **kw)
+            if cfg == "lifted_nohiphip" and kw.get("geom_model") is not None:
+                for swing, stance in (("left", "right"), ("right", "left")):
+                    ii, jj = self._pairs[swing]
+                    dl = np.array([c.depth for c in capsules[swing]])
+                    ds = np.array([c.depth for c in capsules[stance]])
+                    keep = (dl[ii] >= leg_clearance.HIP_LINKS) | (ds[jj] >= leg_clearance.HIP_LINKS)
+                    self._pairs[swing] = (ii[keep], jj[keep])
         leg_clearance.LegClearance.__init__ = init
     from surena_sim.scenario import load_scenario
     from surena_sim.stress import sweep
