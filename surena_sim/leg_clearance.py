@@ -22,8 +22,11 @@ pose in its body), until the bound of the next one is no closer than the ``rows`
 The rows then keep the real surfaces apart, not the covers (a box's cover reaches up to ``(sqrt 2 - 1) c``
 past its faces and ``c sqrt 2`` past its ends, ``c`` its smallest half-size: 2 cm and 7 cm on SURENA's
 hip-roll boxes). With exact geometry the stance leg's hip links can be in the rows
-(``leg_capsules(skip_depth=0)``) while the lifted leg's are left out of the pairs (``lifted_min_depth``):
-they move with the pelvis.
+(``leg_capsules(skip_depth=0)``) while the whole-body layer leaves the lifted leg's out of the pairs
+(``lifted_min_depth``). They do not only move with the pelvis: the stance thigh, bending and yawing with the
+stance hip, can strike the lifted hip-roll link (the rock at 326.25 deg, 565 N: 5.2 kN). Putting them in
+was screened and not adopted: it costs the rock's 67.5 deg, and without the pairs of two hip links too,
+191.25 deg (``docs/sweeps/2026-12-24-return-room``).
 """
 
 from __future__ import annotations

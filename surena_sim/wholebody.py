@@ -869,8 +869,9 @@ class WholeBodyLayer:
                 horizon_s=g.swing_horizon_s,
                 acc_max=g.swing_acc_max,
                 geom_model=leg_geom_model if exact else None,
-                # the hip links move with the pelvis: the lifted leg's never in a pair, the stance leg's
-                # only with exact geometry
+                # the stance leg's hip links only with exact geometry (their capsule covers are too coarse);
+                # the lifted leg's never, although the stance thigh can reach them (see the module
+                # docstring of leg_clearance: putting them in was screened and not adopted)
                 lifted_min_depth=HIP_LINKS,
                 stance_min_depth=0 if exact else HIP_LINKS,
             )

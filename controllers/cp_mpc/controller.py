@@ -208,7 +208,7 @@ class CpMpcParams:
             return from a lean on a point contact starts with a turn further into it; bounded at the
             current angle the plan could not make that turn and put the return at the end of its horizon
             at every re-solve. Default 0.05 rad: it lifted the full-body rock map's min from 0.73 to 0.83
-            and kept the beam's and the floor's >= 0.81 (``docs/sweeps/2026-12-24-exact-clearance``);
+            and kept the beam's and the floor's >= 0.81 (``docs/sweeps/2026-12-24-return-room``);
             ``qp.MIN_ANGLE_ROOM_RAD`` (1 mrad) is the former fixed relaxation.
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
             2 halves them; the smooth angle between bounded knots stays within the margin).
