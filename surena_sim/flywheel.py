@@ -58,6 +58,58 @@ def flywheel_cp_margin(
 
 
 @dataclass(frozen=True)
+class LeanMap:
+    """The torso's measured lean mapped to the equivalent flywheel's angle, per axis and sign.
+
+    The reduced model's flywheel has one inertia over its whole angle; the robot's upper body turns first on
+    the stance legs (a large inertia), then on the waist (a small one) (:mod:`surena_sim.joint_flywheel`).
+    The equivalent flywheel of the same momentum-angle capacity ``sum_k I_k theta_k`` reaches its angle limit
+    when the body reaches its joints' ranges, but in between the body's lean is not the flywheel's angle: a
+    lean on the legs has used more of the capacity than its share of the angle, one on the waist less. The
+    map is the capacity used, ``theta_eq = theta_lim phi(lean) / phi(lean_lim)`` with ``phi`` the
+    capacity up to ``lean``: piecewise linear, 0 at 0 and the angle limit at the ranges' end (beyond it, the
+    last stage's slope). A controller that plans with ``theta_dot = H / I`` then sees the room the body has
+    left, not the room of a flywheel that turned like its torso.
+
+    Attributes:
+        lean_rad: per axis ``(roll, pitch)``, per sign ``(+, -)``: the breakpoints of the lean's magnitude,
+            increasing from 0, in [rad].
+        equivalent_rad: the equivalent angle's magnitude at those breakpoints, in [rad].
+
+    """
+
+    lean_rad: tuple[tuple[tuple[float, ...], tuple[float, ...]], tuple[tuple[float, ...], tuple[float, ...]]]
+    equivalent_rad: tuple[
+        tuple[tuple[float, ...], tuple[float, ...]], tuple[tuple[float, ...], tuple[float, ...]]
+    ]
+
+    def __post_init__(self) -> None:
+        for axis in (0, 1):
+            for sign in (0, 1):
+                x, y = self.lean_rad[axis][sign], self.equivalent_rad[axis][sign]
+                if len(x) < 2 or len(x) != len(y) or x[0] != 0.0 or y[0] != 0.0:
+                    raise ValueError("a lean map's breakpoints start at (0, 0), two or more per sign")
+                if np.any(np.diff(x) <= 0.0) or np.any(np.diff(y) < 0.0):
+                    raise ValueError("a lean map's breakpoints must increase")
+
+    def equivalent(self, lean_rad: np.ndarray) -> np.ndarray:
+        """Return the equivalent flywheel's angle ``[roll, pitch]`` of a lean ``[roll, pitch]``, in [rad]."""
+        lean = np.asarray(lean_rad, dtype=float)[:2]
+        out = np.empty(2)
+        for axis in (0, 1):
+            value = float(lean[axis])
+            sign = 0 if value >= 0.0 else 1
+            x, y = self.lean_rad[axis][sign], self.equivalent_rad[axis][sign]
+            magnitude = abs(value)
+            if magnitude <= x[-1]:
+                mapped = float(np.interp(magnitude, x, y))
+            else:  # past the ranges' end: the last stage's slope
+                mapped = y[-1] + (magnitude - x[-1]) * (y[-1] - y[-2]) / (x[-1] - x[-2])
+            out[axis] = mapped if sign == 0 else -mapped
+        return out
+
+
+@dataclass(frozen=True)
 class FlywheelLimits:
     """Torque and angle limits of the flywheel, per world axis ``(x, y)``.
 

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from surena_sim.flywheel import LeanMap
 from surena_sim.robots.description import RobotDescription
 
 _LOG = logging.getLogger(__name__)
@@ -85,6 +86,27 @@ class JointFlywheel:
     angle_rad: tuple[float, float]
     angle_negative_rad: tuple[float, float]
     sign: tuple[int, int]
+
+    def lean_map(self) -> LeanMap:
+        """Return the :class:`~surena_sim.flywheel.LeanMap` of these stages (each sign's capacity used)."""
+        lean: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
+        equivalent: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
+        for k, axis in enumerate(AXES):
+            per_sign_x, per_sign_y = [], []
+            for sign, limit in ((1, self.angle_rad[k]), (-1, self.angle_negative_rad[k])):
+                x, phi, left = [0.0], [0.0], limit
+                for stage in (s for s in self.stages[axis] if s.sign == sign):
+                    used = min(stage.range_rad, left)
+                    if used <= 0.0:
+                        continue
+                    x.append(x[-1] + used)
+                    phi.append(phi[-1] + stage.inertia_kgm2 * used)
+                    left -= used
+                per_sign_x.append(tuple(x))
+                per_sign_y.append(tuple(limit * p / phi[-1] for p in phi))
+            lean.append((per_sign_x[0], per_sign_x[1]))
+            equivalent.append((per_sign_y[0], per_sign_y[1]))
+        return LeanMap((lean[0], lean[1]), (equivalent[0], equivalent[1]))
 
 
 def _dof(model: mujoco.MjModel, joint: str) -> int:

@@ -554,8 +554,9 @@ def with_joint_flywheel(
     """Return ``params`` with the flywheel the joints make at ``qpos`` on ``stance_sides``.
 
     The inertia and the two signs' angle limits become those of
-    :func:`surena_sim.joint_flywheel.measure_joint_flywheel` (the torque limits stay); when the legs and the
-    waist cannot turn the torso about both axes there (a joint already at its range), ``params`` are
+    :func:`surena_sim.joint_flywheel.measure_joint_flywheel` (the torque limits stay), and ``flywheel_lean``
+    the map of the torso's lean to that flywheel's angle (:meth:`JointFlywheel.lean_map`); when the legs
+    and the waist cannot turn the torso about both axes there (a joint already at its range), ``params`` are
     returned unchanged and a warning is logged.
     """
     measured = measure_joint_flywheel(model, qpos, robot, stance_sides)
@@ -569,7 +570,12 @@ def with_joint_flywheel(
     limits = replace(
         params.flywheel, angle_rad=measured.angle_rad, angle_negative_rad=measured.angle_negative_rad
     )
-    return replace(params, flywheel_inertia_kgm2=measured.inertia_kgm2, flywheel_limits=limits)
+    return replace(
+        params,
+        flywheel_inertia_kgm2=measured.inertia_kgm2,
+        flywheel_limits=limits,
+        flywheel_lean=measured.lean_map(),
+    )
 
 
 def parameter_table(

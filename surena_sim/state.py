@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from surena_sim.flywheel import FlywheelLimits
+from surena_sim.flywheel import FlywheelLimits, LeanMap
 from surena_sim.support import SupportPolygon
 
 GRAVITY_MPS2 = 9.81
@@ -33,6 +33,9 @@ class RobotParams:
         gravity_mps2: gravity magnitude, in [m/s^2].
         flywheel_limits: per-axis torque and angle limits with their shapes (box or disc); ``None``: the
             scalars above on both axes, torque a box, angle a disc (see :mod:`surena_sim.flywheel`).
+        flywheel_lean: the robot's torso lean mapped to the equivalent flywheel's angle
+            (:class:`~surena_sim.flywheel.LeanMap`, from its joint stages); ``None``: the lean is the angle
+            (the reduced model itself, the ``lipm`` plant).
 
     """
 
@@ -45,6 +48,7 @@ class RobotParams:
     foot_width_m: float = 0.15
     gravity_mps2: float = GRAVITY_MPS2
     flywheel_limits: FlywheelLimits | None = None
+    flywheel_lean: LeanMap | None = None
 
     @property
     def flywheel(self) -> FlywheelLimits:

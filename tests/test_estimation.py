@@ -74,18 +74,8 @@ def test_quiet_stance_estimate_tracks_the_truth_and_never_reads_the_free_joint()
     np.testing.assert_array_equal(readings.joint_position_rad, again.joint_position_rad)
 
 
-@pytest.mark.slow
-def test_paper_rock_recovers_with_the_estimator_and_the_estimate_follows_the_rolling_foot() -> None:
-    """The default estimator on the rock (the foot rolls on a point): recovered with the ground-truth verdict,
-    CoM error < 5 mm, base tilt error < 5 mrad over the run. (Since the lifted leg turns with the pelvis the
-    sole creeps < 1 mm here; the slipping sole is the case of the 400 N test below.)"""
-    result = run("paper-rock", write_outputs=False, stop_on_failure=True)
-    s = result.summary
-    assert s["estimator"] == "kinematic_inertial"
-    assert s["recovered"], s["failure"]
-    err = s["max_state_estimate_error"]
-    assert err["com_m"] < 0.005 and err["base_tilt_rad"] < 0.005, err
-    assert s["foot_slip_m"] > 0.0  # the foot does move on the rock
+# The default estimator on the rock's paper push (recovered, CoM error < 5 mm, tilt error < 5 mrad) is
+# checked on the same run as the hip strategy: tests/test_fullbody_recovery.py.
 
 
 def test_realistic_sensors_quiet_rock_errors_stay_bounded() -> None:

@@ -34,13 +34,22 @@ def _assert_recovered(s: dict) -> None:
 @pytest.mark.slow
 def test_paper_rock_recovers_with_the_hip_strategy() -> None:
     """Point contact, push (140, 100) N for 0.05 s: recovered over 6 s after the push; the measured CMP leaves
-    the support (a point) while the measured CoP stays on it: the hip strategy did the work."""
+    the support (a point) while the measured CoP stays on it: the hip strategy did the work.
+
+    The same run checks the default estimator on the rock, where the foot rolls on a point: the ground-truth
+    verdict above, CoM error < 5 mm and base tilt error < 5 mrad over the run. (Since the lifted leg turns
+    with the pelvis the sole creeps < 1 mm here; the slipping sole is the 400 N case in test_estimation.py.)
+    """
     s = _summary("paper-rock")
     assert s["sim_time_s"] >= 7.0 - 1e-6
     _assert_recovered(s)
     assert s["max_cmp_outside_support_m"] > 0.02
     assert s["max_cop_outside_support_m"] < 0.002
     assert max(s["max_flywheel_torque_Nm"]) > 10.0
+    assert s["estimator"] == "kinematic_inertial"
+    err = s["max_state_estimate_error"]
+    assert err["com_m"] < 0.005 and err["base_tilt_rad"] < 0.005, err
+    assert s["foot_slip_m"] > 0.0  # the foot does move on the rock
 
 
 @pytest.mark.slow

@@ -13,7 +13,14 @@ import pinocchio as pin
 import pytest
 
 from surena_sim import robot as rb
-from surena_sim.joint_flywheel import AXES, _stage_motion, measure_joint_flywheel
+from surena_sim.flywheel import LeanMap
+from surena_sim.joint_flywheel import (
+    AXES,
+    FlywheelStage,
+    JointFlywheel,
+    _stage_motion,
+    measure_joint_flywheel,
+)
 from surena_sim.scene import build_scene
 
 MARGIN = 0.05
@@ -156,3 +163,66 @@ def test_robot_params_take_the_joint_flywheel_unless_composite_is_asked():
     assert composite.flywheel_limits.torque_Nm == joints.flywheel_limits.torque_Nm
     with pytest.raises(ValueError, match="flywheel"):
         rb.robot_params(scene, flywheel="rigid")
+
+
+def test_lean_map_is_the_capacity_used_closed_form():
+    """Two stages, I = 14 over 0.5 rad then 5 over 0.6 rad (cap 1.5: all of both), towards -x only."""
+    stages = {
+        "roll": (
+            FlywheelStage("legs", "roll", 1, 10.0, 0.7, "hip_roll"),
+            FlywheelStage("legs", "roll", -1, 14.0, 0.5, "hip_roll"),
+            FlywheelStage("waist", "roll", -1, 5.0, 0.6, "waist_roll"),
+        ),
+        # pitch: the stages sum past the cap (1.2 + 0.9 > 1.5): the waist stage is cut at 0.3 rad
+        "pitch": (
+            FlywheelStage("legs", "pitch", 1, 12.0, 1.2, "hip_pitch"),
+            FlywheelStage("waist", "pitch", 1, 6.0, 0.9, "waist_pitch"),
+            FlywheelStage("legs", "pitch", -1, 12.0, 1.5, "ankle_pitch"),
+        ),
+    }
+    jf = JointFlywheel(stages, (9.09, 12.0), (0.7, 1.5), (1.1, 1.5), (-1, 1))
+    lean = jf.lean_map()
+    # towards -x: capacity 14 * 0.5 + 5 * 0.6 = 10 over 1.1 rad; half-way through the legs stage (0.25 rad)
+    # 3.5 of it is used: 1.1 * 3.5 / 10 = 0.385 rad of the equivalent flywheel
+    np.testing.assert_allclose(lean.equivalent(np.array([-0.25, 0.0])), [-0.385, 0.0], atol=1e-12)
+    np.testing.assert_allclose(lean.equivalent(np.array([-0.5, 0.0])), [-0.77, 0.0], atol=1e-12)
+    np.testing.assert_allclose(lean.equivalent(np.array([-1.1, 0.0])), [-1.1, 0.0], atol=1e-12)
+    # past the ranges' end, the waist stage's slope (1.1 * 5 / 10)
+    np.testing.assert_allclose(lean.equivalent(np.array([-1.2, 0.0])), [-1.1 - 0.1 * 0.55, 0.0], atol=1e-12)
+    # one stage: the lean is the angle; pitch + is cut at the cap: 12 * 1.2 + 6 * 0.3 = 16.2 over 1.5 rad
+    np.testing.assert_allclose(lean.equivalent(np.array([0.35, -0.8])), [0.35, -0.8], atol=1e-12)
+    np.testing.assert_allclose(lean.equivalent(np.array([0.0, 1.2])), [0.0, 1.5 * 14.4 / 16.2], atol=1e-12)
+    np.testing.assert_allclose(lean.equivalent(np.array([0.0, 1.5])), [0.0, 1.5], atol=1e-12)
+
+
+def test_lean_map_of_the_rock_stance_meets_each_signs_limit_and_slopes_with_the_stage_inertia(rock_right):
+    _, jf = rock_right
+    lean = jf.lean_map()
+    for k, axis in enumerate(AXES):
+        for sign, limit in ((1, jf.angle_rad[k]), (-1, jf.angle_negative_rad[k])):
+            unit = np.zeros(2)
+            unit[k] = sign
+            assert lean.equivalent(unit * limit)[k] == pytest.approx(sign * limit)
+            chain = [s for s in jf.stages[axis] if s.sign == sign]
+            first = chain[0]
+            # inside the first stage the map's slope is its inertia over the sign's mean inertia
+            capacity, left = 0.0, limit
+            for stage in chain:
+                used = min(stage.range_rad, left)
+                capacity += stage.inertia_kgm2 * used
+                left -= used
+            probe = 0.5 * min(first.range_rad, limit)
+            slope = lean.equivalent(unit * probe)[k] / (sign * probe)
+            assert slope == pytest.approx(first.inertia_kgm2 * limit / capacity)
+    # the binding sign of roll (towards the lifted leg, -x): its slope is I_legs / I_equivalent
+    legs = next(s for s in jf.stages["roll"] if s.sign == -1 and s.name == "legs")
+    slope = lean.equivalent(np.array([-0.1, 0.0]))[0] / -0.1
+    assert slope == pytest.approx(legs.inertia_kgm2 / jf.inertia_kgm2[0])
+    assert slope > 1.2  # the legs stage turns a heavier flywheel than the equivalent one
+
+
+def test_lean_maps_reject_breakpoints_that_do_not_increase():
+    with pytest.raises(ValueError, match="increase"):
+        LeanMap((((0.0, 0.5, 0.4), (0.0, 1.0)),) * 2, (((0.0, 0.6, 0.7), (0.0, 1.0)),) * 2)
+    with pytest.raises(ValueError, match="start at"):
+        LeanMap((((0.1, 0.5), (0.0, 1.0)),) * 2, (((0.0, 0.6), (0.0, 1.0)),) * 2)

@@ -9,6 +9,7 @@ from surena_controllers.cp_mpc.controller import PushEvent
 
 from surena_sim.controller import BalanceController, build_controller
 from surena_sim.errors import ControllerError
+from surena_sim.flywheel import FlywheelLimits, LeanMap
 from surena_sim.state import RobotParams, StateEstimate
 from surena_sim.support import SupportPolygon
 
@@ -224,3 +225,49 @@ def test_the_momentum_weights_follow_the_support_kind():
     sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
     ctl.reset(estimate(com=(0.0, -0.1), support=sole))
     assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == [300.0, 100.0]
+
+
+def test_the_lean_map_gives_the_plan_the_equivalent_flywheels_angle():
+    """Roll: 14 kg m^2 over 0.5 rad then 5 over 0.6 (the equivalent 1.1 rad reached at the ranges' end);
+    pitch: one stage (the lean is the angle). The plan's angle state and its room follow the map."""
+    lean = LeanMap(
+        (((0.0, 0.5, 1.1), (0.0, 0.5, 1.1)), ((0.0, 1.5), (0.0, 1.5))),
+        (((0.0, 0.77, 1.1), (0.0, 0.77, 1.1)), ((0.0, 1.5), (0.0, 1.5))),
+    )
+    limits = FlywheelLimits(angle_rad=(1.1, 1.5), angle_shape="box")
+    robot = dataclasses.replace(ROBOT, flywheel_lean=lean, flywheel_limits=limits)
+    est = dataclasses.replace(estimate(), torso_tilt_in_world=np.array([0.25, -0.3]))
+    force = np.zeros(3)
+    mapped = CpMpcController({"flywheel_lean_map": True}, robot)
+    plain = CpMpcController({}, robot)
+    overridden = CpMpcController({"flywheel_lean_map": True, "flywheel_angle_limit": 1.0}, robot)
+    # the x axis's angle state is the pitch, the y axis's minus the roll
+    assert mapped._axis_state(est, 0, force)[-1] == pytest.approx(-0.3)
+    assert mapped._axis_state(est, 1, force)[-1] == pytest.approx(-0.385)  # 1.1 * 14 * 0.25 / 10
+    assert plain._axis_state(est, 1, force)[-1] == pytest.approx(-0.25)
+    assert overridden._axis_state(est, 1, force)[-1] == pytest.approx(-0.25)  # other limits: no map
+    # a disc: the pitch's room is what the roll leaves, the mapped roll on the map
+    disc = dataclasses.replace(robot, flywheel_limits=dataclasses.replace(limits, angle_shape="disc"))
+    for params, roll in (({"flywheel_lean_map": True}, 0.385), ({}, 0.25)):
+        (below, above), _ = CpMpcController(params, disc)._room_caps(est, 0.0)
+        assert below == pytest.approx(above) == pytest.approx(1.5 * np.sqrt(1.0 - (roll / 1.1) ** 2))
+
+
+def test_the_robot_params_carry_the_lean_map_on_the_full_body_only():
+    from surena_sim.plants import robot_params_for
+    from surena_sim.scenario import load_scenario
+
+    full = robot_params_for(load_scenario("paper-rock"))
+    lipm = robot_params_for(load_scenario("paper-rock", ['sim.plant="lipm"']))
+    assert full.flywheel_lean is not None and lipm.flywheel_lean is None
+    assert full.flywheel_inertia_kgm2 == lipm.flywheel_inertia_kgm2
+    limits = full.flywheel
+    # the map ends at each sign's angle limit: the body at its ranges is the flywheel at its limit
+    np.testing.assert_allclose(
+        full.flywheel_lean.equivalent(np.array(limits.angle_rad)), limits.angle_rad, rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        full.flywheel_lean.equivalent(-np.array(limits.angle_toward_negative_rad)),
+        -np.array(limits.angle_toward_negative_rad),
+        rtol=1e-12,
+    )

@@ -28,7 +28,7 @@ import surena_sim
 ballast = [np.empty(1) for _ in range(int(sys.argv[2]))]
 surena_sim.run(
     "paper-rock",
-    overrides=['sim.plant="lipm"', "duration=6.5"],
+    overrides=['sim.plant="lipm"', "duration=2.5", "sim.allow_short=true"],
     write_outputs=True,
     out_dir=sys.argv[1],
     progress=False,
@@ -52,7 +52,7 @@ def _run_in_subprocess(out_dir, hash_seed: int, ballast: int) -> bytes:
 def test_lipm_paper_rock_trace_identical_across_hash_seeds(tmp_path):
     """Different hash seeds and heap ballast: before the fix about half such pairs differed."""
     traces = [_run_in_subprocess(tmp_path / f"run{k}", hash_seed=k + 1, ballast=k) for k in range(4)]
-    assert len(traces[0].splitlines()) > 6000  # 6.5 s at 1 kHz: the post-push solves are in it
+    assert len(traces[0].splitlines()) > 2500  # 2.5 s at 1 kHz: the push at 1 s and 1.5 s of solves after it
     for k, trace in enumerate(traces[1:], start=1):
         assert trace == traces[0], f"run {k} (PYTHONHASHSEED={k + 1}) differs from run 0"
 

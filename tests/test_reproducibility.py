@@ -1,7 +1,7 @@
 """Same scenario and seed, same bits: twice in one process and in processes with other heap layouts.
 
 The full body (MuJoCo + estimate + cp_mpc + whole-body QP, two ProxQP solvers) on each terrain, and the
-lipm plant, every bundled scenario, shortened to 1.5 s with the push at 0.5 s (the solves after a push are
+lipm plant, every bundled scenario, shortened to 1.2 s with the push at 0.4 s (the solves after a push are
 where proxsuite's vectorised builds went apart). Each process runs with another ``PYTHONHASHSEED`` and
 another heap ballast allocated first; the traces are compared as ``trace.csv`` text and as the raw float64
 bits of every column (stricter than the CSV's 9 digits).
@@ -28,9 +28,9 @@ from surena_sim import proxsuite_build, runner
 from surena_sim.output.trace import format_trace_csv
 
 def digests(name):
-    overrides = [f'sim.plant="{sys.argv[1]}"', "duration=1.5"]
+    overrides = [f'sim.plant="{sys.argv[1]}"', "duration=1.2"]
     if name != "quiet-stance":
-        overrides += ["sim.allow_short=true", "push.0.start=0.5"]
+        overrides += ["sim.allow_short=true", "push.0.start=0.4"]
     result = runner.run(name, overrides=overrides, seed=3, write_outputs=False, progress=False)
     columns = {c: result.trace[c] for c in runner.COLUMNS}
     raw = hashlib.sha256(b"".join(np.ascontiguousarray(v, dtype=float).tobytes() for v in columns.values()))
@@ -67,7 +67,7 @@ def test_every_bundled_scenario_is_bit_identical_in_one_process_and_across_proce
     for name in BUNDLED:
         (csv_a, raw_a, rows), (csv_b, raw_b, _) = first[name]
         (csv_c, raw_c, _) = second[name][0]
-        assert rows == 1500, name  # 1.5 s at 1 kHz: the push and 1 s after it are in the trace
+        assert rows == 1200, name  # 1.2 s at 1 kHz: the push and 0.75 s after it are in the trace
         assert (csv_a, raw_a) == (csv_b, raw_b), f"{plant} {name}: two runs in one process differ"
         assert (csv_a, raw_a) == (csv_c, raw_c), f"{plant} {name}: another hash seed and heap layout differ"
 

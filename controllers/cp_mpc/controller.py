@@ -210,6 +210,10 @@ class CpMpcParams:
             at every re-solve. Default 0.05 rad: it lifted the full-body rock map's min from 0.73 to 0.83
             and kept the beam's and the floor's >= 0.81 (``docs/sweeps/2026-12-24-return-room``);
             ``qp.MIN_ANGLE_ROOM_RAD`` (1 mrad) is the former fixed relaxation.
+        flywheel_lean_map: the flywheel angle the plan starts from is the robot's torso lean mapped to the
+            equivalent flywheel's angle by the capacity its joint stages have used
+            (:class:`surena_sim.flywheel.LeanMap`, ``RobotParams.flywheel_lean``); false, or a robot without
+            the map, or ``flywheel_angle_limit`` set: the lean itself.
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
             2 halves them; the smooth angle between bounded knots stays within the margin).
         terminal_cop_margin: the plan's last CoP knot (where the ``"capturable"`` terminal puts the CP) keeps
@@ -273,6 +277,7 @@ class CpMpcParams:
     angle_limit_shape: str | None = None
     flywheel_angle_margin: float = 0.02
     flywheel_return_room: float = 0.05
+    flywheel_lean_map: bool = False
     flywheel_angle_stride: int = 2
     terminal_cop_margin: float = 0.02
     w_cp: tuple[float, float] | None = None
@@ -451,6 +456,8 @@ class CpMpcController(BalanceController):
         self.normal_force_N = robot.weight_N
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
         self.limits = p.flywheel_limits(robot)
+        use_map = p.flywheel_lean_map and p.flywheel_angle_limit is None
+        self._lean_map = robot.flywheel_lean if use_map else None
         self.usable_support = SupportInset(p.support_margin, p.support_margin_fraction)
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
         self._split_cache: dict[tuple[int, bytes], float] = {}
@@ -602,12 +609,17 @@ class CpMpcController(BalanceController):
         x0 = [c, xi, cop, tau, float(force[i])]
         if self.with_flywheel:
             momentum = np.asarray(estimate.angular_momentum_about_com_in_world)
-            tilt = np.asarray(estimate.torso_tilt_in_world)
+            tilt = self._lean(estimate)
             if i == 0:
                 x0 += [float(momentum[1]), float(tilt[1])]
             else:
                 x0 += [-float(momentum[0]), -float(tilt[0])]
         return np.array(x0)
+
+    def _lean(self, estimate: StateEstimate) -> np.ndarray:
+        """Return the flywheel angle ``[roll, pitch]`` of the estimate's torso lean, in [rad]."""
+        tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
+        return tilt if self._lean_map is None else self._lean_map.equivalent(tilt)
 
     def _theta_offset(self, estimate: StateEstimate, ax: _AxisSolver, x0: np.ndarray) -> np.ndarray | None:
         """Per-knot angle the residual tilt rate adds (``flywheel_rate_residual``), shape ``(N,)``, [rad]."""
@@ -625,7 +637,7 @@ class CpMpcController(BalanceController):
         """
         if not self.with_flywheel:
             return None
-        tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
+        tilt = self._lean(estimate)
         positive, negative = self.limits.angle_left_rad(tilt)
         x_axis = (negative[1] - margin, positive[1] - margin)
         y_axis = (positive[0] - margin, negative[0] - margin)
@@ -718,7 +730,7 @@ class CpMpcController(BalanceController):
         """
         if not self.push_event.loud:
             return
-        tilt = np.asarray(estimate.torso_tilt_in_world, dtype=float)[:2]
+        tilt = self._lean(estimate)
         if self.limits.angle_ratio(tilt) > SPLIT_HOLD_ANGLE_RATIO:
             return
         self._axis_torque, self._axis_angle = self._axis_limits(self.push_event.impulse_Ns, support)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from surena_sim.errors import ModelError, SurenaError
@@ -54,7 +55,8 @@ def robot_params_for(scenario: Scenario, believed: bool = True) -> RobotParams:
     Measured from the scenario's robot (``[robot]``, default ``surena3``; ``surena_sim.robot.robot_params``)
     in its standing keyframe; with ``robot.flywheel = "joints"`` (the default) the flywheel's inertia and
     angle limits are those the joints make in the scenario's stance (terrain and support: the initial state
-    the plants start from; ``surena_sim.robot.with_joint_flywheel``).
+    the plants start from; ``surena_sim.robot.with_joint_flywheel``), and on the ``mujoco`` plant the map
+    of the torso's lean to that flywheel's angle (``flywheel_lean``; the ``lipm`` plant's lean is its angle).
     Only the ``lipm`` plant may fall
     back to the paper's Table I values when the model cannot be loaded; that is logged as a warning. On the
     ``mujoco`` plant these are what the controllers believe: ``[mismatch]`` applied (the lipm plant
@@ -82,6 +84,8 @@ def robot_params_for(scenario: Scenario, believed: bool = True) -> RobotParams:
             params = robot.with_joint_flywheel(
                 params, scene.model, scene.initial_qpos, scene.stance_sides, description
             )
+            if scenario.sim.plant != "mujoco":  # the lipm plant's lean is its flywheel's angle
+                params = replace(params, flywheel_lean=None)
         if believed and scenario.sim.plant == "mujoco" and not scenario.mismatch.is_identity:
             from surena_sim.estimation.mismatch import mismatched_robot_params
 
