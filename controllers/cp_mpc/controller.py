@@ -213,7 +213,10 @@ class CpMpcParams:
         flywheel_lean_map: the flywheel angle the plan starts from is the robot's torso lean mapped to the
             equivalent flywheel's angle by the capacity its joint stages have used
             (:class:`surena_sim.flywheel.LeanMap`, ``RobotParams.flywheel_lean``); false, or a robot without
-            the map, or ``flywheel_angle_limit`` set: the lean itself.
+            the map, or ``flywheel_angle_limit`` set: the lean itself. Off by default: it lifted rock 56.25
+            deg to 0.82 of the bound but took the rock's 16-direction min from 0.83 to 0.71
+            (``docs/sweeps/2026-12-24-lean-map``). ``flywheel_rate_residual`` still compares the lean's own
+            rate (unmapped) with ``H / I``.
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
             2 halves them; the smooth angle between bounded knots stays within the margin).
         terminal_cop_margin: the plan's last CoP knot (where the ``"capturable"`` terminal puts the CP) keeps
