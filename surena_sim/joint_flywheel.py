@@ -94,19 +94,31 @@ class JointFlywheel:
         for k, axis in enumerate(AXES):
             per_sign_x, per_sign_y = [], []
             for sign, limit in ((1, self.angle_rad[k]), (-1, self.angle_negative_rad[k])):
-                x, phi, left = [0.0], [0.0], limit
-                for stage in (s for s in self.stages[axis] if s.sign == sign):
-                    used = min(stage.range_rad, left)
-                    if used <= 0.0:
-                        continue
-                    x.append(x[-1] + used)
-                    phi.append(phi[-1] + stage.inertia_kgm2 * used)
-                    left -= used
+                chain = [s for s in self.stages[axis] if s.sign == sign]
+                x, phi = [0.0], [0.0]
+                for stage, used in zip(chain, _angles_used(chain, limit)[0], strict=True):
+                    if used > 0.0:
+                        x.append(x[-1] + used)
+                        phi.append(phi[-1] + stage.inertia_kgm2 * used)
                 per_sign_x.append(tuple(x))
                 per_sign_y.append(tuple(limit * p / phi[-1] for p in phi))
             lean.append((per_sign_x[0], per_sign_x[1]))
             equivalent.append((per_sign_y[0], per_sign_y[1]))
         return LeanMap((lean[0], lean[1]), (equivalent[0], equivalent[1]))
+
+
+def _angles_used(chain: list[FlywheelStage], cap_rad: float) -> tuple[list[float], float]:
+    """Return the torso angle each stage of ``chain`` turns before their sum reaches ``cap_rad``.
+
+    Returns ``(angles, left)`` in [rad]: the stages in order, each its range or what the cap leaves it, and
+    the cap's remainder.
+    """
+    angles, left = [], cap_rad
+    for stage in chain:
+        used = min(stage.range_rad, left)
+        angles.append(used)
+        left -= used
+    return angles, left
 
 
 def _dof(model: mujoco.MjModel, joint: str) -> int:
@@ -207,11 +219,10 @@ def measure_joint_flywheel(
                 if upper is not None:
                     chain.append(upper)
             found += chain
-            left, capacity = cap, 0.0
-            for stage in chain:
-                used = min(stage.range_rad, left)
+            shares, left = _angles_used(chain, cap)
+            capacity = 0.0
+            for stage, used in zip(chain, shares, strict=True):
                 capacity += stage.inertia_kgm2 * used
-                left -= used
             angle = cap - left
             if angle <= 0.0:
                 return None
