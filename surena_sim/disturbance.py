@@ -145,11 +145,18 @@ class PushEstimator:
     def __init__(self, mass_kg: float, gravity_mps2: float, lowpass_s: float = 0.002) -> None:
         if mass_kg <= 0 or lowpass_s < 0:
             raise ValueError(f"PushEstimator: need mass > 0 and lowpass >= 0, got {mass_kg}, {lowpass_s}")
-        self.mass_kg = float(mass_kg)
-        self.weight_in_world = np.array([0.0, 0.0, -mass_kg * gravity_mps2])
+        self.gravity_mps2 = float(gravity_mps2)
         self.lowpass_s = float(lowpass_s)
+        self.set_mass(mass_kg)
         self._prev: StateEstimate | None = None
         self._force = np.zeros(3)
+
+    def set_mass(self, mass_kg: float) -> None:
+        """Estimate with the robot's mass ``mass_kg``, in [kg] (> 0), from now on; the estimate is kept."""
+        if not mass_kg > 0:
+            raise ValueError(f"PushEstimator: need mass > 0, got {mass_kg}")
+        self.mass_kg = float(mass_kg)
+        self.weight_in_world = np.array([0.0, 0.0, -self.mass_kg * self.gravity_mps2])
 
     @property
     def force_in_world(self) -> np.ndarray:

@@ -296,4 +296,5 @@ class StateEstimator:
             push_force_true_in_world=None
             if push_force_true_in_world is None
             else np.asarray(push_force_true_in_world, dtype=float).copy(),
+            model_mass_kg=self.mass_kg,
         )

@@ -123,6 +123,11 @@ class StateEstimate:
         external_force_in_world: the state estimator's measurement of the external force at the CoM from
             the robot's sensors (one sample, unfiltered), shape ``(3,)`` in [N]; ``None`` where the
             estimator gives none (then a controller's push estimate differentiates the linear momentum).
+        model_mass_kg: the total mass of the model this estimate was computed with, in [kg]: the
+            estimator's, which ``[estimator] adapt_model`` scales to the weight the ankle F/T sensors measure
+            in quiet stance (a robot weighs itself); ``None`` where the estimator gives none. A controller
+            whose reduced model was built for another mass may follow it (``cp_mpc``:
+            ``model_mass_tolerance``).
 
     """
 
@@ -143,3 +148,4 @@ class StateEstimate:
     foot_wrenches: dict[str, FootWrench] = field(default_factory=dict)
     push_force_true_in_world: np.ndarray | None = None
     external_force_in_world: np.ndarray | None = None
+    model_mass_kg: float | None = None

@@ -271,3 +271,52 @@ def test_the_robot_params_carry_the_lean_map_on_the_full_body_only():
         -np.array(limits.angle_toward_negative_rad),
         rtol=1e-12,
     )
+
+
+def _pushed(t, mass_kg):
+    """An estimate 10 ms into a +x, +y push (the CoM moving), computed with a model of ``mass_kg``."""
+    vel = np.array([0.3, 0.2])
+    est = estimate(t, com=(0.002, -0.098), vel=vel, push=np.array([400.0, 300.0, 0.0]))
+    return dataclasses.replace(est, model_mass_kg=mass_kg)
+
+
+def test_the_plan_follows_the_estimators_model_mass_beyond_the_tolerance():
+    heavy = dataclasses.replace(
+        ROBOT,
+        mass_kg=ROBOT.mass_kg * 1.05,
+        flywheel_inertia_kgm2=tuple(1.05 * x for x in ROBOT.flywheel_inertia_kgm2),
+    )
+    following = CpMpcController({"oracle": True, "model_mass_tolerance": 0.005}, heavy)
+    following.reset(estimate())
+    cmd = following.step(_pushed(0.0, ROBOT.mass_kg))  # the estimator has weighed the robot: 5 % lighter
+    assert following.n_model_updates == 1 and following.built_robot is heavy
+    assert following.robot.mass_kg == ROBOT.mass_kg and following.normal_force_N == pytest.approx(
+        ROBOT.weight_N
+    )
+    np.testing.assert_allclose(following.robot.flywheel_inertia_kgm2, ROBOT.flywheel_inertia_kgm2, rtol=1e-12)
+    assert following.estimator.mass_kg == ROBOT.mass_kg
+    # an independent build for the adapted robot plans the same command from the same state
+    direct = CpMpcController({"oracle": True}, ROBOT)
+    direct.reset(estimate())
+    ref = direct.step(_pushed(0.0, ROBOT.mass_kg))
+    np.testing.assert_allclose(cmd.cop_ref_in_world, ref.cop_ref_in_world, atol=1e-9)
+    np.testing.assert_allclose(cmd.flywheel_torque_ref, ref.flywheel_torque_ref, rtol=1e-6, atol=1e-6)
+    for a, b in zip(following.axes, direct.axes, strict=True):  # the whole planned torque path
+        np.testing.assert_allclose(a.knots_tau, b.knots_tau, rtol=1e-5, atol=1e-3)
+    # and it differs from the belief's plan: the test can fail
+    stale = CpMpcController({"oracle": True}, heavy)  # the default: the model as built
+    stale.reset(estimate())
+    stale.step(_pushed(0.0, ROBOT.mass_kg))
+    assert stale.n_model_updates == 0 and stale.robot is heavy
+    gap = max(np.max(np.abs(a.knots_tau - b.knots_tau)) for a, b in zip(stale.axes, direct.axes, strict=True))
+    assert gap > 1.0, gap
+    # a mass within the tolerance leaves the model; a new run starts from the built one
+    following.step(_pushed(0.01, ROBOT.mass_kg * 1.004))
+    assert following.n_model_updates == 1 and following.robot.mass_kg == ROBOT.mass_kg
+    following.reset(estimate())
+    assert following.robot is heavy and following.normal_force_N == heavy.weight_N
+
+
+def test_model_mass_tolerance_must_be_non_negative():
+    with pytest.raises(ControllerError, match="model_mass_tolerance"):
+        CpMpcController({"model_mass_tolerance": -0.01}, ROBOT)

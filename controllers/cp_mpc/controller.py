@@ -217,6 +217,21 @@ class CpMpcParams:
             deg to 0.82 of the bound but took the rock's 16-direction min from 0.83 to 0.71
             (``docs/sweeps/2026-12-24-lean-map``). ``flywheel_rate_residual`` still compares the lean's own
             rate (unmapped) with ``H / I``.
+        model_mass_tolerance: the plan's reduced model (mass, flywheel inertia, the normal force the torque
+            moves the CMP by, the push estimate's weight) follows the estimate's model mass
+            (``StateEstimate.model_mass_kg``: the estimator's, scaled by ``[estimator] adapt_model`` to the
+            weight the ankle F/T sensors measure) whenever the two differ by more than this fraction; the
+            flywheel inertia scales with the mass, as the adaptation scales every body. ``None`` (the
+            default): the model the controller was built with, throughout. With ``[mismatch] mass_scale =
+            1.05`` the built model is 5 % heavy all run while the estimator's adapts within a second: at rock
+            90 deg, 350 N the belief held the upper body at its lean for 2 s and the torso was still 0.17 rad
+            tilted at the end (lost), 0.005 recovered it; rock 0 deg (``--tolerance 60``) with mass errors
+            0.9 / 1.0 / 1.1 goes from 1.06 / 1.14 / 0.89 of the bound to 1.14 at all three. But the realistic
+            set's 16-direction maps did not gain (rock min / mean 0.650 / 0.932 -> 0.630 / 0.905, 90 deg
+            0.65 -> 0.81, others down; floor 0.708 / 0.831 -> 0.706 / 0.832;
+            ``docs/sweeps/2026-12-24-model-mass``), so it is off by default. Without a mismatch the adapted
+            mass wanders 0.23 % (``paper-rock``) to 0.43 % (a 1400 N floor push at 135 deg): 0.005 leaves
+            such runs bit for bit as with ``None``.
         flywheel_angle_stride: bound the angle at every n-th knot, counted back from the last (fewer QP rows:
             2 halves them; the smooth angle between bounded knots stays within the margin).
         terminal_cop_margin: the plan's last CoP knot (where the ``"capturable"`` terminal puts the CP) keeps
@@ -281,6 +296,7 @@ class CpMpcParams:
     flywheel_angle_margin: float = 0.02
     flywheel_return_room: float = 0.05
     flywheel_lean_map: bool = False
+    model_mass_tolerance: float | None = None
     flywheel_angle_stride: int = 2
     terminal_cop_margin: float = 0.02
     w_cp: tuple[float, float] | None = None
@@ -385,6 +401,8 @@ class CpMpcParams:
             raise ValueError(f"terminal_cop_margin must be >= 0, got {self.terminal_cop_margin}")
         if not self.flywheel_return_room > 0:
             raise ValueError(f"flywheel_return_room must be > 0, got {self.flywheel_return_room}")
+        if self.model_mass_tolerance is not None and not self.model_mass_tolerance >= 0:
+            raise ValueError(f"model_mass_tolerance must be >= 0, got {self.model_mass_tolerance}")
         if self.flywheel_angle_stride < 1:
             raise ValueError(f"flywheel_angle_stride must be >= 1, got {self.flywheel_angle_stride}")
         if self.eps_abs <= 0 or self.max_iter < 1:
@@ -456,6 +474,10 @@ class CpMpcController(BalanceController):
         tr = p.flywheel_rate_residual
         # angle per unit of residual rate at the end of each step, in [s]: int_0^t exp(-s / tr) ds
         self._residual_gain_s = tr * -np.expm1(-self.knot_times_s[1:] / tr) if tr > 0 else None
+        #: the reduced model the controller was built with (``self.robot``: the one it plans with now)
+        self.built_robot = robot
+        self._point_support = False
+        self.n_model_updates = 0
         self.normal_force_N = robot.weight_N
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
         self.limits = p.flywheel_limits(robot)
@@ -518,6 +540,37 @@ class CpMpcController(BalanceController):
             axes.append(_AxisSolver(i, model, prediction, qp, workspace))
         return axes
 
+    def _use_robot(self, robot: RobotParams) -> None:
+        """Plan with the reduced model ``robot`` from now on (the plans so far kept; warm starts lost)."""
+        self.robot = robot
+        self.normal_force_N = robot.weight_N
+        self.estimator.set_mass(robot.mass_kg)
+        self._split_cache.clear()
+        old = self.axes
+        self.axes = self._make_axes(self.params.flywheel_momentum_weights(robot, point=self._point_support))
+        for new, ax in zip(self.axes, old, strict=True):
+            new.plan, new.knots_p, new.knots_tau = ax.plan, ax.knots_p, ax.knots_tau
+
+    def _follow_model_mass(self, estimate: StateEstimate) -> None:
+        """Rebuild the plan's model for the estimate's model mass if it moved (``model_mass_tolerance``)."""
+        tolerance = self.params.model_mass_tolerance
+        mass = estimate.model_mass_kg
+        if tolerance is None or mass is None or not mass > 0:
+            return
+        current = self.robot.mass_kg
+        if abs(mass - current) <= tolerance * current:
+            return
+        scale = float(mass) / current
+        self._use_robot(
+            replace(
+                self.robot,
+                mass_kg=float(mass),
+                flywheel_inertia_kgm2=tuple(float(x) * scale for x in self.robot.flywheel_inertia_kgm2),
+            )
+        )
+        self.n_model_updates += 1
+        _LOG.debug("cp_mpc: plans with the model mass %.2f kg from t = %.3f s", mass, estimate.time_s)
+
     def _axis_limits(
         self, direction: np.ndarray | None, support: SupportPolygon | None = None
     ) -> tuple[tuple[float, float], tuple[tuple[float, float], tuple[float, float]]]:
@@ -563,7 +616,10 @@ class CpMpcController(BalanceController):
         self._reset_counters()
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         p: CpMpcParams = self.params
-        momentum = p.flywheel_momentum_weights(self.robot, point=estimate.support.kind == "point")
+        if self.robot is not self.built_robot:  # a model mass followed in the last run
+            self._use_robot(self.built_robot)
+        self._point_support = estimate.support.kind == "point"
+        momentum = p.flywheel_momentum_weights(self.robot, point=self._point_support)
         if momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes):
             self.axes = self._make_axes(momentum)
         self.push_event.reset()
@@ -590,6 +646,7 @@ class CpMpcController(BalanceController):
             due = bool(np.max(np.abs(force[:2] - self._force_at_solve[:2])) > p.push_resolve_threshold)
         diagnostics: dict[str, float] = {}
         if due:
+            self._follow_model_mass(estimate)
             diagnostics = self._solve(estimate, force, t)
         # the command is held for one call period: use the plan's value at its midpoint (its average)
         cop, torque_axis = self._follow_plan(t - self._t_solve + 0.5 / self.rate_hz)
