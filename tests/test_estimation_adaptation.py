@@ -141,7 +141,7 @@ def test_closed_loop_adaptation_finds_the_mismatch_on_the_rock() -> None:
     ad = plant.adaptation
     assert abs(ad.mass_scale * 1.05 - 1.0) < 3e-3, ad.mass_scale
     # the estimate carries the adapted model's mass (what cp_mpc's plan follows): the simulated robot's
-    true_mass = float(plant.model.body_subtreemass[0])
+    true_mass = plant.true_robot.mass_kg  # the simulated robot's, from the MuJoCo model
     assert abs(est.model_mass_kg / true_mass - 1.0) < 3e-3, (est.model_mass_kg, true_mass)
     assert abs(plant.robot.mass_kg / true_mass - 1.05) < 1e-9  # the controllers' model as built: 5 % heavy
     assert abs(ad.com_offset_in_world[0] - _whole_body_com_shift(-0.01)) < 3e-4, ad.com_offset_in_world

@@ -616,9 +616,9 @@ class CpMpcController(BalanceController):
         self._reset_counters()
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         p: CpMpcParams = self.params
+        self._point_support = estimate.support.kind == "point"
         if self.robot is not self.built_robot:  # a model mass followed in the last run
             self._use_robot(self.built_robot)
-        self._point_support = estimate.support.kind == "point"
         momentum = p.flywheel_momentum_weights(self.robot, point=self._point_support)
         if momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes):
             self.axes = self._make_axes(momentum)
