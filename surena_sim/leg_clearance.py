@@ -282,13 +282,20 @@ class LegClearance:
                 self._geom_pose[g] = (geom_model.geom_pos[g].copy(), rot.reshape(3, 3))
             self._fromto = np.zeros(6)
         self.last_min_distance_m = np.inf
+        # this tick's frame placements (rotation, translation), filled by _world
+        self._placed: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def _world(self, data: pin.Data, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         ids, p0, p1, radius = self._caps[side]
         unique, index = self._frames[side]
         placements = [data.oMf[i] for i in unique]
-        rot = np.array([m.rotation for m in placements])[index]  # (n, 3, 3)
-        pos = np.array([m.translation for m in placements])[index]
+        rotations = [m.rotation for m in placements]
+        translations = [m.translation for m in placements]
+        # each frame's placement as Pinocchio gives it (its arrays, Fortran-ordered: a C-ordered copy would
+        # round a product differently), for the geoms' placement and the rows' lever arms this tick
+        self._placed.update(zip(unique, zip(rotations, translations, strict=True), strict=True))
+        rot = np.array(rotations)[index]  # (n, 3, 3)
+        pos = np.array(translations)[index]
         w0 = pos + np.einsum("nij,nj->ni", rot, p0)
         w1 = pos + np.einsum("nij,nj->ni", rot, p1)
         return ids, w0, w1, radius
@@ -302,6 +309,7 @@ class LegClearance:
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
         """
         stance_side = "left" if swing_side == "right" else "right"
+        self._placed.clear()
         ia, a0, a1, ra = self._world(data, swing_side)
         ib, b0, b1, rb = self._world(data, stance_side)
         ii, jj = self._pairs[swing_side]
@@ -333,7 +341,7 @@ class LegClearance:
         jac_u = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in unique])  # (u, 6, nv)
         acc_u = np.array([pin.getFrameClassicalAcceleration(model, data, f, _LWA).vector for f in unique])
         w_u = np.matmul(jac_u[:, 3:], v).tolist()  # each frame's angular velocity, the bits of J[3:] @ v
-        origin_u = [data.oMf[f].translation for f in unique]
+        origin_u = [self._placed[f][1] for f in unique]
         # c = [n, r x n] per end: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
         # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
         c = np.empty((len(frame_of), 6))
@@ -394,10 +402,10 @@ class LegClearance:
                 continue
             for g, frame in ((ga, ids_a[i]), (gb, ids_b[j])):
                 if g not in placed:
-                    body = data.oMf[frame]
+                    body_rotation, body_translation = self._placed[frame]
                     pos, rot = self._geom_pose[g]
-                    md.geom_xpos[g] = body.translation + body.rotation @ pos
-                    md.geom_xmat[g] = (body.rotation @ rot).ravel()
+                    md.geom_xpos[g] = body_translation + body_rotation @ pos
+                    md.geom_xmat[g] = (body_rotation @ rot).ravel()
                     placed.add(g)
             distance = float(mujoco.mj_geomDistance(self._mj, md, ga, gb, self.activation_m, fromto))
             if distance >= self.activation_m:
@@ -405,7 +413,7 @@ class LegClearance:
                 continue
             point_a, point_b = fromto[:3].copy(), fromto[3:].copy()
             between = point_a - point_b
-            length = float(np.linalg.norm(between))
+            length = math.sqrt(float(between.dot(between)))  # np.linalg.norm's sqrt(v . v)
             # separated: from the stance point to the lifted one; overlapping: the other way
             if length > 1e-9:
                 normal = between / length * (1.0 if distance >= 0.0 else -1.0)

@@ -331,6 +331,23 @@ def leg_yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str,
     return best
 
 
+def vertical_hinges(
+    model: mujoco.MjModel, data: mujoco.MjData, max_angle_deg: float = 25.0
+) -> tuple[str, ...]:
+    """Return every hinge of the model whose axis is within ``max_angle_deg`` of the vertical at ``data``.
+
+    ``data`` must hold a pose after ``mj_kinematics``. On SURENA in its standing keyframe: the hip yaws,
+    the waist yaw and the shoulder yaws (the arms hang down). The whole-body layer weights their posture
+    more once the torso leans far (``WholeBodyGains.w_posture_vertical_lean``).
+    """
+    cos_max = math.cos(math.radians(max_angle_deg))
+    return tuple(
+        model.joint(j).name
+        for j in range(model.njnt)
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and abs(float(data.xaxis[j][2])) > cos_max
+    )
+
+
 def _level_sole(
     model: mujoco.MjModel, data: mujoco.MjData, robot: RobotDescription, qpos: np.ndarray, side: str
 ) -> np.ndarray | None:

@@ -50,6 +50,7 @@ Conventions: Pinocchio's free-flyer (base velocity in the base frame); Jacobians
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
@@ -132,6 +133,15 @@ class WholeBodyGains:
             stood twisted and its torso stayed leaned 1.07 rad for 1.3 s while the balance controller
             asked for the return (rock 67.5 deg, 390-420 N, lost at the end with the torso still tilted);
             ``None``: ``w_posture_legs``.
+        w_posture_vertical_lean: posture weight added, once the torso leans far, to every hinge about the
+            vertical in the start pose (the hip, waist and shoulder yaws, :func:`surena_sim.scene.
+            vertical_hinges`): ``w * clip((tilt - a) / (b - a), 0, 1)`` with the torso's tilt from upright
+            and ``(a, b) = posture_vertical_lean_rad``; 0 (the default) drops it. At a lean of 1.2 rad
+            the waist yaw's axis is nearly horizontal and the layer uses the yaw hinges as tilt joints
+            until they reach their ranges; then the upper body's joints are all at their ranges and the
+            flywheel torque the balance controller asks for is not made (the rock at 56.25 and 202.5 deg).
+        posture_vertical_lean_rad: ``(a, b)``: the tilt where that weight starts and where it is whole, in
+            [rad].
         posture_kp, posture_kd: posture PD towards the initial posture, in [1/s^2], [1/s].
         w_qdd_reg, w_force_reg: Tikhonov regularisation on accelerations and forces (per N^2).
         contact_kd: velocity damping on the stance-foot acceleration constraints, in [1/s].
@@ -182,6 +192,8 @@ class WholeBodyGains:
     w_posture_legs: float = 0.01
     w_posture_upper: float = 1e-3
     w_posture_leg_yaw: float | None = 1.0
+    w_posture_vertical_lean: float = 0.0
+    posture_vertical_lean_rad: tuple[float, float] = (0.7, 1.2)
     posture_kp: float = 25.0
     posture_kd: float = 10.0
     w_qdd_reg: float = 1e-5
@@ -491,6 +503,8 @@ class WholeBodyQpBuilder:
         swing_floor_z_m: height of the floor under the lifted foot, in [m].
         leg_yaw_dofs: boolean mask over the actuated joints marking the leg hinges about the vertical (they
             get ``gains.w_posture_leg_yaw``), shape ``(nv - 6,)``; ``None``: none.
+        vertical_dofs: boolean mask over the actuated joints marking every hinge about the vertical in the
+            start pose (``gains.w_posture_vertical_lean``), shape ``(nv - 6,)``; ``None``: none.
 
     """
 
@@ -507,6 +521,7 @@ class WholeBodyQpBuilder:
         flywheel_inertia: np.ndarray | None = None,
         swing_floor_z_m: float = 0.0,
         leg_yaw_dofs: np.ndarray | None = None,
+        vertical_dofs: np.ndarray | None = None,
     ) -> None:
         self.nv = nv
         self.swing_floor_z_m = float(swing_floor_z_m)
@@ -537,6 +552,14 @@ class WholeBodyQpBuilder:
         self._qdd_diagonal[6:] += posture_w
         self._posture_kp_w = posture_w * gains.posture_kp
         self._posture_kd_w = posture_w * gains.posture_kd
+        # the lean-scheduled posture weight's joints (velocity indices) and the cosine of the tilt where it
+        # starts
+        vertical = np.zeros(na, dtype=bool) if vertical_dofs is None else np.asarray(vertical_dofs, bool)
+        self._lean_dofs = (6 + np.flatnonzero(vertical)) if gains.w_posture_vertical_lean > 0.0 else None
+        start, full = (float(a) for a in gains.posture_vertical_lean_rad)
+        if not 0.0 <= start < full:
+            raise ValueError(f"posture_vertical_lean_rad must be 0 <= a < b, got {(start, full)}")
+        self._lean_start_cos = math.cos(start)
         self._with_flywheel = self.flywheel_inertia is not None and gains.w_flywheel > 0.0
         self._inertia_xy = (
             (float(self.flywheel_inertia[0]), float(self.flywheel_inertia[1]))
@@ -777,9 +800,25 @@ class WholeBodyQpBuilder:
         # posture: qdd_j = kp (q0 - q) - kd v_j, diagonal
         q_err = targets.posture[7:] - q[7:]
         gq[6:] -= self._posture_kp_w * q_err - self._posture_kd_w * v[6:]
+        if self._lean_dofs is not None:
+            torso_up = float(terms.frame_rotation["torso"][2, 2])  # cos of the torso's tilt from upright
+            if torso_up < self._lean_start_cos:
+                self._lean_posture(lay, gq, q_err, v, torso_up)
 
         torque_map = TorqueMap(C[:na], h_j)
         return WbcProblem(H, gvec, A, b, C, lay.l, lay.u), torque_map
+
+    def _lean_posture(
+        self, lay: _Layout, gq: np.ndarray, q_err: np.ndarray, v: np.ndarray, torso_up: float
+    ) -> None:
+        """Add the lean-scheduled posture weight of the vertical hinges (``w_posture_vertical_lean``)."""
+        g = self.gains
+        start, full = g.posture_vertical_lean_rad
+        tilt = math.acos(max(-1.0, min(1.0, torso_up)))
+        w = g.w_posture_vertical_lean * min(1.0, (tilt - start) / (full - start))
+        dofs = self._lean_dofs
+        lay.H_flat[lay.diag_qq[dofs]] += w
+        gq[dofs] -= w * (g.posture_kp * q_err[dofs - 6] - g.posture_kd * v[dofs])
 
     def _swing_rows(self, lay: _Layout, terms: DynamicsTerms, swing_side: str) -> None:
         """Write the lifted sole's floor-clearance row (the first of the lifted leg's rows).
@@ -833,6 +872,8 @@ class WholeBodyLayer:
         leg_geom_model: the MuJoCo model the capsules come from (``gains.leg_clearance_exact``).
         leg_yaw_dofs: mask of the leg hinges about the vertical in the actuated order, shape ``(nv - 6,)``
             (``gains.w_posture_leg_yaw``; ``None``: none).
+        vertical_dofs: mask of every hinge about the vertical in the start pose, in the actuated order,
+            shape ``(nv - 6,)`` (``gains.w_posture_vertical_lean``; ``None``: none).
 
     """
 
@@ -853,6 +894,7 @@ class WholeBodyLayer:
         leg_capsules: dict[str, tuple[Capsule, ...]] | None = None,
         leg_yaw_dofs: np.ndarray | None = None,
         leg_geom_model: mujoco.MjModel | None = None,
+        vertical_dofs: np.ndarray | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
@@ -888,6 +930,7 @@ class WholeBodyLayer:
             joint_range,
             flywheel_inertia,
             leg_yaw_dofs=leg_yaw_dofs,
+            vertical_dofs=vertical_dofs,
         )
         self.workspace = ProxQpWorkspace()
         self.nv = model.nv

@@ -6,6 +6,8 @@ with a non-zero flywheel-torque command so that the solution is not the trivial 
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -15,6 +17,7 @@ from surena_sim import robot as rb
 from surena_sim.controller import BalanceCommand
 from surena_sim.plants.mujoco import MujocoPlant
 from surena_sim.scenario import Scenario, StanceSpec, TerrainSpec
+from surena_sim.scene import vertical_hinges
 from surena_sim.wholebody_qp import WbcSolution
 
 CASES = [("floor", "both", "area", 6), ("lumber", "right", "area", 6), ("rock", "right", "point", 3)]
@@ -178,7 +181,6 @@ def test_failed_solve_is_retried_without_the_joint_limit_rows() -> None:
     returns the solution of the same problem without the joint-limit rows, checked against DAQP, every
     torque inside its limit; with the retry switched off the same state falls back to the decayed torques."""
     daqp = pytest.importorskip("daqp")
-    import dataclasses
 
     plant = _plant("rock", "right")
     joint = _infeasible_joint_limit_state(plant)
@@ -224,3 +226,59 @@ def _build_args(plant: MujocoPlant):
         np.zeros(3),
         plant._swing,
     )
+
+
+def test_vertical_hinges_posture_weight_grows_with_the_torso_lean() -> None:
+    """``w_posture_vertical_lean`` adds ``w * clip((tilt - a) / (b - a), 0, 1)`` to the posture weight of the
+    hinges about the vertical (hip, waist and shoulder yaws on SURENA) and of no other joint; upright, the
+    problem is the default's exactly."""
+    sc = Scenario(
+        name="t", duration=1.0, terrain=TerrainSpec(kind="rock"), stance=StanceSpec(support="right")
+    )
+    weight, (start, full) = 2.0, (0.7, 1.2)
+    base = MujocoPlant(sc)
+    base.reset()
+    gains = dataclasses.replace(
+        base.wbc.gains, w_posture_vertical_lean=weight, posture_vertical_lean_rad=(start, full)
+    )
+    leaning = MujocoPlant(sc, gains=gains)
+    leaning.reset()
+    names = vertical_hinges(base.model, base.scene.make_data())
+    assert set(names) == {
+        "left_hip_yaw", "right_hip_yaw", "waist_yaw", "left_shoulder_yaw", "right_shoulder_yaw"
+    }  # fmt: skip
+    dofs = np.array([base.model.joint(n).dofadr[0] for n in names])  # velocity indices (Pinocchio's too)
+    args = _build_args(base)
+    p0, _ = base.wbc.builder.build(*args)
+    H0, g0 = p0.H.copy(), p0.g.copy()
+    p1, _ = leaning.wbc.builder.build(*args)
+    np.testing.assert_array_equal(p1.H, H0)  # upright: nothing added
+    np.testing.assert_array_equal(p1.g, g0)
+    terms, v, q, *rest = args
+    posture = leaning.wbc.targets.posture
+    kp, kd = gains.posture_kp, gains.posture_kd
+    for tilt in (0.9, 1.4):
+        c, s = np.cos(tilt), np.sin(tilt)
+        rotation = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # the torso pitched by tilt
+        leaned = terms._replace(frame_rotation={**terms.frame_rotation, "torso": rotation})
+        p0, _ = base.wbc.builder.build(leaned, v, q, *rest)
+        H0, g0 = p0.H.copy(), p0.g.copy()
+        p1, _ = leaning.wbc.builder.build(leaned, v, q, *rest)
+        w = weight * min(1.0, (tilt - start) / (full - start))
+        expected_H, expected_g = H0.copy(), g0.copy()
+        expected_H[dofs, dofs] += w
+        expected_g[dofs] -= w * (kp * (posture[dofs + 1] - q[dofs + 1]) - kd * v[dofs])
+        np.testing.assert_allclose(p1.H, expected_H, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(p1.g, expected_g, rtol=0, atol=1e-9)
+        assert np.count_nonzero(p1.H != H0) == len(dofs)
+
+
+def test_vertical_lean_posture_range_must_be_ordered() -> None:
+    sc = Scenario(
+        name="t", duration=1.0, terrain=TerrainSpec(kind="rock"), stance=StanceSpec(support="right")
+    )
+    gains = dataclasses.replace(
+        MujocoPlant(sc).wbc.gains, w_posture_vertical_lean=1.0, posture_vertical_lean_rad=(1.2, 0.7)
+    )
+    with pytest.raises(ValueError, match="posture_vertical_lean_rad"):
+        MujocoPlant(sc, gains=gains)

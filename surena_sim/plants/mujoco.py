@@ -68,7 +68,7 @@ from surena_sim.plants.base import PlantSample
 from surena_sim.robots.description import SIDES
 from surena_sim.robots.selection import robot_for
 from surena_sim.scenario import Push, Scenario, active_pushes
-from surena_sim.scene import Scene, build_scene, leg_yaw_joint
+from surena_sim.scene import Scene, build_scene, leg_yaw_joint, vertical_hinges
 from surena_sim.state import RobotParams, StateEstimate
 from surena_sim.support import SupportInset, SupportPolygon
 from surena_sim.terrains import get_terrain
@@ -353,6 +353,9 @@ class MujocoPlant:
             name = leg_yaw_joint(m, start, robot.leg(side).joints)
             if name is not None:
                 yaws[m.joint(name).dofadr[0] - 6] = True
+        verticals = np.zeros(na, dtype=bool)
+        for name in vertical_hinges(m, start):
+            verticals[m.joint(name).dofadr[0] - 6] = True
         gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
         if gains.com_height_sag_m is None:  # in double support only (see WholeBodyGains)
             sag = 0.0 if self.scene.swing_sides else rb.upper_body_sag_m(self.scene.robot_model, robot=robot)
@@ -385,6 +388,7 @@ class MujocoPlant:
             },
             leg_yaw_dofs=yaws,
             leg_geom_model=m,
+            vertical_dofs=verticals,
         )
 
     def inner_sole_corners(self, side: str) -> np.ndarray:
