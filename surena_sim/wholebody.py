@@ -134,12 +134,15 @@ class WholeBodyGains:
             asked for the return (rock 67.5 deg, 390-420 N, lost at the end with the torso still tilted);
             ``None``: ``w_posture_legs``.
         w_posture_vertical_lean: posture weight added, once the torso leans far, to every hinge about the
-            vertical in the start pose (the hip, waist and shoulder yaws, :func:`surena_sim.scene.
-            vertical_hinges`): ``w * clip((tilt - a) / (b - a), 0, 1)`` with the torso's tilt from upright
-            and ``(a, b) = posture_vertical_lean_rad``; 0 (the default) drops it. At a lean of 1.2 rad
-            the waist yaw's axis is nearly horizontal and the layer uses the yaw hinges as tilt joints
-            until they reach their ranges; then the upper body's joints are all at their ranges and the
-            flywheel torque the balance controller asks for is not made (the rock at 56.25 and 202.5 deg).
+            vertical in the start pose (the hip, waist and shoulder yaws,
+            :func:`surena_sim.scene.vertical_hinges`): ``w * clip((tilt - a) / (b - a), 0, 1)`` with the
+            torso's tilt from upright and ``(a, b) = posture_vertical_lean_rad``; 0 drops it. At a lean
+            of 1.2 rad the waist yaw's axis is nearly horizontal and, without it, the layer used the yaw
+            hinges as tilt joints until they reached their ranges; then every upper-body joint was at its
+            range and the flywheel torque the balance controller asked for was not made (the rock at
+            56.25 deg lost at 0.74 of the bound, the foot rolled or the torso stayed leaned). With 1.0
+            the rock's 16-direction map goes min 0.833 -> 0.812 and off the grid 0.741 -> 0.812
+            (``docs/sweeps/2026-12-24-yaw-schedule``); a torso that stays within 0.7 rad is untouched.
         posture_vertical_lean_rad: ``(a, b)``: the tilt where that weight starts and where it is whole, in
             [rad].
         posture_kp, posture_kd: posture PD towards the initial posture, in [1/s^2], [1/s].
@@ -192,7 +195,7 @@ class WholeBodyGains:
     w_posture_legs: float = 0.01
     w_posture_upper: float = 1e-3
     w_posture_leg_yaw: float | None = 1.0
-    w_posture_vertical_lean: float = 0.0
+    w_posture_vertical_lean: float = 1.0
     posture_vertical_lean_rad: tuple[float, float] = (0.7, 1.2)
     posture_kp: float = 25.0
     posture_kd: float = 10.0
@@ -555,7 +558,8 @@ class WholeBodyQpBuilder:
         # the lean-scheduled posture weight's joints (velocity indices) and the cosine of the tilt where it
         # starts
         vertical = np.zeros(na, dtype=bool) if vertical_dofs is None else np.asarray(vertical_dofs, bool)
-        self._lean_dofs = (6 + np.flatnonzero(vertical)) if gains.w_posture_vertical_lean > 0.0 else None
+        lean_dofs = 6 + np.flatnonzero(vertical)
+        self._lean_dofs = lean_dofs if gains.w_posture_vertical_lean > 0.0 and lean_dofs.size else None
         start, full = (float(a) for a in gains.posture_vertical_lean_rad)
         if not 0.0 <= start < full:
             raise ValueError(f"posture_vertical_lean_rad must be 0 <= a < b, got {(start, full)}")

@@ -312,10 +312,11 @@ def test_a_slipping_foot_shows_as_a_reported_estimate_error() -> None:
 
 
 def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips() -> None:
-    """679 N at 315 deg on the rock (hip strategy; the sole slips 5.4 mm over the rock and rolls; 636 N at
-    135 deg slipped 4.6 mm until the leg clearance used the geoms' exact distances, 1 mm since): with ideal
-    sensors the estimate stays within 2 mm (CoM) and 20 mm/s (CoM velocity) of the simulator's truth over the
-    push and the second after it. Measuring the slipping sole point's velocity as zero gave 7 mm / 83 mm/s
+    """679 N at 315 deg on the rock (hip strategy; the sole slips 3.7 mm over the rock and rolls, 5.4 mm
+    until the whole-body layer held the yaw hinges once the torso leans far; 636 N at 135 deg slipped 4.6 mm
+    until the leg clearance used the geoms' exact distances, 1 mm since): with ideal sensors the estimate
+    stays within 2 mm (CoM) and 20 mm/s (CoM velocity) of the simulator's truth over the push and the second
+    after it (0.66 mm, 19.6 mm/s). Measuring the slipping sole point's velocity as zero gave 7 mm / 83 mm/s
     (at 636 N, 135 deg)."""
     result = run(
         "paper-rock",
@@ -324,5 +325,5 @@ def test_a_large_rock_push_keeps_the_estimate_on_the_truth_while_the_sole_slips(
     )
     s = result.summary
     err = s["max_state_estimate_error"]
-    assert s["foot_slip_m"] > 0.004  # the sole did slip over the rock
+    assert s["foot_slip_m"] > 0.003  # the sole did slip over the rock
     assert err["com_m"] < 0.002 and err["com_velocity_mps"] < 0.02, err

@@ -231,16 +231,16 @@ def _build_args(plant: MujocoPlant):
 def test_vertical_hinges_posture_weight_grows_with_the_torso_lean() -> None:
     """``w_posture_vertical_lean`` adds ``w * clip((tilt - a) / (b - a), 0, 1)`` to the posture weight of the
     hinges about the vertical (hip, waist and shoulder yaws on SURENA) and of no other joint; upright, the
-    problem is the default's exactly."""
+    problem is the one without it exactly."""
     sc = Scenario(
         name="t", duration=1.0, terrain=TerrainSpec(kind="rock"), stance=StanceSpec(support="right")
     )
     weight, (start, full) = 2.0, (0.7, 1.2)
-    base = MujocoPlant(sc)
+    default = MujocoPlant(sc).wbc.gains
+    assert default.w_posture_vertical_lean == 1.0 and default.posture_vertical_lean_rad == (start, full)
+    base = MujocoPlant(sc, gains=dataclasses.replace(default, w_posture_vertical_lean=0.0))
     base.reset()
-    gains = dataclasses.replace(
-        base.wbc.gains, w_posture_vertical_lean=weight, posture_vertical_lean_rad=(start, full)
-    )
+    gains = dataclasses.replace(default, w_posture_vertical_lean=weight)
     leaning = MujocoPlant(sc, gains=gains)
     leaning.reset()
     names = vertical_hinges(base.model, base.scene.make_data())

@@ -46,16 +46,20 @@ def one(args):
     return screen.one((scen, angle, force, ov))
 
 
-if __name__ == "__main__":
-    scen = sys.argv[1]
-    pts = [(float(a), float(f)) for part in sys.argv[2].split(";") for a, fs in [part.split(":")] for f in fs.split(",")]
-    cfgs = [c.split() for c in sys.argv[3:]]
+def main(run_one=one, argv=None):
+    """Run the grid of ``argv`` (``sys.argv``) with ``run_one`` per job; print one line per configuration."""
+    argv = sys.argv if argv is None else argv
+    scen = argv[1]
+    pts = [(float(a), float(f)) for part in argv[2].split(";") for a, fs in [part.split(":")] for f in fs.split(",")]
+    cfgs = [c.split() for c in argv[3:]]
     jobs = [(scen, a, f, c[1:]) for c in cfgs for a, f in pts]
     with ProcessPoolExecutor(2, max_tasks_per_child=1) as ex:
-        res = list(ex.map(one, jobs))
+        res = list(ex.map(run_one, jobs))
     for k, c in enumerate(cfgs):
-        cells = [
-            f"{a:g}/{f:g}:{'OK' if r[0] else 'x ' + r[1][:22]}"
-            for (a, f), r in zip(pts, res[k * len(pts) : (k + 1) * len(pts)], strict=True)
-        ]
-        print(c[0], " | ".join(cells), flush=True)
+        part = res[k * len(pts) : (k + 1) * len(pts)]
+        cells = [f"{a:g}/{f:g}:{'OK' if r[0] else 'x ' + r[1][:22]}" for (a, f), r in zip(pts, part, strict=True)]
+        print(f"{c[0]:>14} {sum(r[0] for r in part)}/{len(pts)}  " + "  ".join(cells), flush=True)
+
+
+if __name__ == "__main__":
+    main()

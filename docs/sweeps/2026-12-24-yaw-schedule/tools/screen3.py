@@ -4,17 +4,16 @@
 the joints whose name contains SUB that grows with the torso's tilt from upright: ``W * clip((tilt - T0) /
 (T1 - T0), 0, 1)`` (``tw0`` / ``tw1``, default 0.7 / 1.2 rad), so that the yaw hinges stop lending tilt once
 the torso is far over (at 1.2 rad of lean the waist yaw axis is nearly horizontal).
+
+The screens in this folder ran it on 8cd68bf, where ``WholeBodyGains.w_posture_vertical_lean`` (the same
+weight, built in) was still 0; on the code that adopted 1.0 the switch adds to it (``wbc.
+w_posture_vertical_lean=0`` through ``screen2.py``'s parent screen drops the built-in one).
 """
-import importlib.util
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-_spec = importlib.util.spec_from_file_location(
-    "screen2", Path(__file__).resolve().parents[2] / "2026-12-24-model-mass" / "tools" / "screen2.py"
-)
-screen2 = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(screen2)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "2026-12-24-model-mass" / "tools"))
+import screen2  # noqa: E402
 
 
 def one(args):
@@ -61,16 +60,4 @@ def one(args):
 
 
 if __name__ == "__main__":
-    scen = sys.argv[1]
-    pts = [(float(a), float(f)) for part in sys.argv[2].split(";") for a, fs in [part.split(":")] for f in fs.split(",")]
-    cfgs = [c.split() for c in sys.argv[3:]]
-    jobs = [(scen, a, f, c[1:]) for c in cfgs for a, f in pts]
-    with ProcessPoolExecutor(2, max_tasks_per_child=1) as ex:
-        res = list(ex.map(one, jobs))
-    for k, c in enumerate(cfgs):
-        cells = [
-            f"{a:g}/{f:g}:{'OK' if r[0] else 'x ' + r[1][:22]}"
-            for (a, f), r in zip(pts, res[k * len(pts) : (k + 1) * len(pts)], strict=True)
-        ]
-        ok = sum(r[0] for r in res[k * len(pts) : (k + 1) * len(pts)])
-        print(f"{c[0]:>14} {ok}/{len(pts)}  " + "  ".join(cells), flush=True)
+    screen2.main(one)
