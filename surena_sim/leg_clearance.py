@@ -282,18 +282,22 @@ class LegClearance:
                 self._geom_pose[g] = (geom_model.geom_pos[g].copy(), rot.reshape(3, 3))
             self._fromto = np.zeros(6)
         self.last_min_distance_m = np.inf
-        # this tick's frame placements (rotation, translation), filled by _world
-        self._placed: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
-    def _world(self, data: pin.Data, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _world(
+        self, data: pin.Data, side: str, placed: dict[int, tuple[np.ndarray, np.ndarray]] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Return the side's capsule ends in the world and add its frames' placements to ``placed``.
+
+        ``placed`` maps a frame id to ``(rotation, translation)`` as Pinocchio gives them (its arrays).
+        """
         ids, p0, p1, radius = self._caps[side]
         unique, index = self._frames[side]
         placements = [data.oMf[i] for i in unique]
         rotations = [m.rotation for m in placements]
         translations = [m.translation for m in placements]
-        # each frame's placement as Pinocchio gives it (its arrays, Fortran-ordered: a C-ordered copy would
-        # round a product differently), for the geoms' placement and the rows' lever arms this tick
-        self._placed.update(zip(unique, zip(rotations, translations, strict=True), strict=True))
+        # each frame's placement as Pinocchio gives it, for the geoms' placement and the rows' lever arms
+        if placed is not None:
+            placed.update(zip(unique, zip(rotations, translations, strict=True), strict=True))
         rot = np.array(rotations)[index]  # (n, 3, 3)
         pos = np.array(translations)[index]
         w0 = pos + np.einsum("nij,nj->ni", rot, p0)
@@ -309,9 +313,9 @@ class LegClearance:
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
         """
         stance_side = "left" if swing_side == "right" else "right"
-        self._placed.clear()
-        ia, a0, a1, ra = self._world(data, swing_side)
-        ib, b0, b1, rb = self._world(data, stance_side)
+        placed: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> (rotation, translation)
+        ia, a0, a1, ra = self._world(data, swing_side, placed)
+        ib, b0, b1, rb = self._world(data, stance_side, placed)
         ii, jj = self._pairs[swing_side]
         pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
         gap = pa - pb
@@ -327,7 +331,7 @@ class LegClearance:
                 n = gap[p] / max(float(centre[p]), 1e-9)
                 chosen.append((ia[int(ii[p])], ib[int(jj[p])], pa[p], pb[p], n, float(dist[p])))
         else:
-            chosen = self._exact_pairs(data, swing_side, stance_side, dist, gap, centre)
+            chosen = self._exact_pairs(placed, swing_side, stance_side, dist, gap, centre)
         if not chosen:
             return []
         model, nv = self.model, self.model.nv
@@ -341,7 +345,7 @@ class LegClearance:
         jac_u = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in unique])  # (u, 6, nv)
         acc_u = np.array([pin.getFrameClassicalAcceleration(model, data, f, _LWA).vector for f in unique])
         w_u = np.matmul(jac_u[:, 3:], v).tolist()  # each frame's angular velocity, the bits of J[3:] @ v
-        origin_u = [self._placed[f][1] for f in unique]
+        origin_u = [placed[f][1] for f in unique]
         # c = [n, r x n] per end: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
         # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
         c = np.empty((len(frame_of), 6))
@@ -372,7 +376,7 @@ class LegClearance:
 
     def _exact_pairs(
         self,
-        data: pin.Data,
+        frames: dict[int, tuple[np.ndarray, np.ndarray]],
         swing_side: str,
         stance_side: str,
         bound: np.ndarray,
@@ -381,9 +385,10 @@ class LegClearance:
     ) -> list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray, float]]:
         """Return the ``rows`` closest geom pairs by MuJoCo's exact distance (see the module docstring).
 
-        ``bound``: every capsule pair's distance (a lower bound of its geoms'), ``gap`` / ``centre`` the
-        vector / distance between the capsule pair's segments (the normal where the geoms' closest points
-        coincide).
+        ``frames``: this tick's frame placements, ``(rotation, translation)`` per frame id, as Pinocchio gives
+        them (its own arrays: a C-ordered copy would round a product differently); ``bound``: every capsule
+        pair's distance (a lower bound of its geoms'), ``gap`` / ``centre`` the vector / distance between
+        the capsule pair's segments (the normal where the geoms' closest points coincide).
         """
         ii, jj = self._pairs[swing_side]
         ids_a, ids_b = self._caps[swing_side][0], self._caps[stance_side][0]
@@ -402,7 +407,7 @@ class LegClearance:
                 continue
             for g, frame in ((ga, ids_a[i]), (gb, ids_b[j])):
                 if g not in placed:
-                    body_rotation, body_translation = self._placed[frame]
+                    body_rotation, body_translation = frames[frame]
                     pos, rot = self._geom_pose[g]
                     md.geom_xpos[g] = body_translation + body_rotation @ pos
                     md.geom_xmat[g] = (body_rotation @ rot).ravel()

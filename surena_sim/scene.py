@@ -316,14 +316,18 @@ def _stance_qpos(
     return qpos
 
 
-def leg_yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...]) -> str | None:
-    """Return the hinge of ``joints`` most nearly vertical at ``data`` (a leg's hip yaw), if within 25 deg.
+VERTICAL_HINGE_MAX_DEG = 25.0
+"""A hinge whose axis is within this angle of the vertical counts as one about the vertical, in [deg]."""
 
-    ``None`` when none is. ``data`` must hold a pose after ``mj_kinematics`` (its ``xaxis`` are the joints'
-    world axes). The stance builder turns a sole with it; the whole-body layer gives it its own posture
-    weight.
+
+def leg_yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...]) -> str | None:
+    """Return the hinge of ``joints`` most nearly vertical at ``data`` (a leg's hip yaw), if any is vertical.
+
+    Vertical: within :data:`VERTICAL_HINGE_MAX_DEG`; ``None`` when none is. ``data`` must hold a pose
+    after ``mj_kinematics`` (its ``xaxis`` are the joints' world axes). The stance builder turns a sole with
+    it; the whole-body layer gives it its own posture weight.
     """
-    best, best_z = None, math.cos(math.radians(25.0))
+    best, best_z = None, math.cos(math.radians(VERTICAL_HINGE_MAX_DEG))
     for name in joints:
         z = abs(float(data.xaxis[model.joint(name).id][2]))
         if z > best_z:
@@ -332,7 +336,7 @@ def leg_yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str,
 
 
 def vertical_hinges(
-    model: mujoco.MjModel, data: mujoco.MjData, max_angle_deg: float = 25.0
+    model: mujoco.MjModel, data: mujoco.MjData, max_angle_deg: float = VERTICAL_HINGE_MAX_DEG
 ) -> tuple[str, ...]:
     """Return every hinge of the model whose axis is within ``max_angle_deg`` of the vertical at ``data``.
 

@@ -18,16 +18,17 @@ from surena_sim.controller import BalanceCommand
 from surena_sim.plants.mujoco import MujocoPlant
 from surena_sim.scenario import Scenario, StanceSpec, TerrainSpec
 from surena_sim.scene import vertical_hinges
+from surena_sim.wholebody import WholeBodyGains
 from surena_sim.wholebody_qp import WbcSolution
 
 CASES = [("floor", "both", "area", 6), ("lumber", "right", "area", 6), ("rock", "right", "point", 3)]
 
 
-def _plant(terrain: str, support: str) -> MujocoPlant:
+def _plant(terrain: str, support: str, gains: WholeBodyGains | None = None) -> MujocoPlant:
     sc = Scenario(
         name="t", duration=1.0, terrain=TerrainSpec(kind=terrain), stance=StanceSpec(support=support)
     )
-    plant = MujocoPlant(sc)
+    plant = MujocoPlant(sc, gains=gains)
     plant.reset()
     return plant
 
@@ -232,17 +233,12 @@ def test_vertical_hinges_posture_weight_grows_with_the_torso_lean() -> None:
     """``w_posture_vertical_lean`` adds ``w * clip((tilt - a) / (b - a), 0, 1)`` to the posture weight of the
     hinges about the vertical (hip, waist and shoulder yaws on SURENA) and of no other joint; upright, the
     problem is the one without it exactly."""
-    sc = Scenario(
-        name="t", duration=1.0, terrain=TerrainSpec(kind="rock"), stance=StanceSpec(support="right")
-    )
     weight, (start, full) = 2.0, (0.7, 1.2)
-    default = MujocoPlant(sc).wbc.gains
+    default = _plant("rock", "right").wbc.gains
     assert default.w_posture_vertical_lean == 1.0 and default.posture_vertical_lean_rad == (start, full)
-    base = MujocoPlant(sc, gains=dataclasses.replace(default, w_posture_vertical_lean=0.0))
-    base.reset()
+    base = _plant("rock", "right", dataclasses.replace(default, w_posture_vertical_lean=0.0))
     gains = dataclasses.replace(default, w_posture_vertical_lean=weight)
-    leaning = MujocoPlant(sc, gains=gains)
-    leaning.reset()
+    leaning = _plant("rock", "right", gains)
     names = vertical_hinges(base.model, base.scene.make_data())
     assert set(names) == {
         "left_hip_yaw", "right_hip_yaw", "waist_yaw", "left_shoulder_yaw", "right_shoulder_yaw"
@@ -274,11 +270,8 @@ def test_vertical_hinges_posture_weight_grows_with_the_torso_lean() -> None:
 
 
 def test_vertical_lean_posture_range_must_be_ordered() -> None:
-    sc = Scenario(
-        name="t", duration=1.0, terrain=TerrainSpec(kind="rock"), stance=StanceSpec(support="right")
-    )
     gains = dataclasses.replace(
-        MujocoPlant(sc).wbc.gains, w_posture_vertical_lean=1.0, posture_vertical_lean_rad=(1.2, 0.7)
+        _plant("rock", "right").wbc.gains, w_posture_vertical_lean=1.0, posture_vertical_lean_rad=(1.2, 0.7)
     )
     with pytest.raises(ValueError, match="posture_vertical_lean_rad"):
-        MujocoPlant(sc, gains=gains)
+        _plant("rock", "right", gains)

@@ -48,6 +48,7 @@ import dataclasses
 import functools
 import logging
 import math
+from collections.abc import Iterable
 
 import mujoco
 import numpy as np
@@ -343,19 +344,18 @@ class MujocoPlant:
         joint_range = np.zeros((na, 2))
         for j in range(1, m.njnt):
             joint_range[m.jnt_dofadr[j] - 6] = m.jnt_range[j] if m.jnt_limited[j] else (-1e3, 1e3)
-        legs = np.zeros(na, dtype=bool)
+
+        def actuated_mask(names: Iterable[str | None]) -> np.ndarray:
+            """Boolean mask over the actuated joints (Pinocchio's order) marking the named joints."""
+            mask = np.zeros(na, dtype=bool)
+            mask[[m.joint(n).dofadr[0] - 6 for n in names if n is not None]] = True
+            return mask
+
         robot = self.robot_description
-        for name in robot.leg_joints:
-            legs[m.joint(name).dofadr[0] - 6] = True
-        yaws = np.zeros(na, dtype=bool)
         start = self.scene.make_data()
-        for side in SIDES:
-            name = leg_yaw_joint(m, start, robot.leg(side).joints)
-            if name is not None:
-                yaws[m.joint(name).dofadr[0] - 6] = True
-        verticals = np.zeros(na, dtype=bool)
-        for name in vertical_hinges(m, start):
-            verticals[m.joint(name).dofadr[0] - 6] = True
+        legs = actuated_mask(robot.leg_joints)
+        yaws = actuated_mask(leg_yaw_joint(m, start, robot.leg(side).joints) for side in SIDES)
+        verticals = actuated_mask(vertical_hinges(m, start))
         gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
         if gains.com_height_sag_m is None:  # in double support only (see WholeBodyGains)
             sag = 0.0 if self.scene.swing_sides else rb.upper_body_sag_m(self.scene.robot_model, robot=robot)
