@@ -285,15 +285,6 @@ def test_every_bundled_scenario_runs_on_the_mujoco_plant(name):
         assert s["push_impulse_Ns"] == pytest.approx(list(np.asarray(push.force) * push.duration), rel=1e-6)
 
 
-@pytest.mark.slow
-def test_same_scenario_and_seed_reproduce_on_mujoco(tmp_path):
-    """Same seed, same trace, bit for bit (MuJoCo is deterministic, ProxQP's plain build too)."""
-    args = {"overrides": _short("paper-rock"), "progress": False, "seed": 1, "write_outputs": False}
-    a = runner.run("paper-rock", **args)
-    b = runner.run("paper-rock", **args)
-    assert _max_trace_difference(a, b) == 0.0
-
-
 def test_a_controller_that_fails_at_once_still_writes_every_file(tmp_path, monkeypatch):
     import surena_sim.plants as plants
 

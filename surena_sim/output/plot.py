@@ -49,7 +49,11 @@ def plot_run(
     from matplotlib.figure import Figure
 
     t = np.asarray(trace["time_s"])
-    fig = Figure(figsize=(13, 10), dpi=dpi, layout="constrained")
+    # fixed margins and legend corners: matplotlib's constrained layout draws the figure once more to
+    # measure it and ``loc="best"`` scans every line's 7000 points per legend, together 57 % of the
+    # figure's time; the traces settle after the push, so their upper right is where the curves are not
+    fig = Figure(figsize=(13, 10), dpi=dpi)
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.055, top=0.9, wspace=0.16, hspace=0.2)
     axes = fig.subplots(3, 2, sharex=True)
     for col, axis in enumerate("xy"):
         ax = axes[0, col]
@@ -77,7 +81,7 @@ def plot_run(
                 hi,
             ],
         )
-        ax.legend(loc="best", fontsize=8, ncols=2)
+        ax.legend(loc="upper right", fontsize=8, ncols=2)
 
         ax = axes[1, col]
         about = "y" if axis == "x" else "x"
@@ -94,7 +98,7 @@ def plot_run(
         ax.axhline(0.0, color="0.6", lw=0.5)
         ax.set_ylabel("flywheel torque [N m]")
         ax.set_title(f"flywheel torque about {about} (moves the CMP along {axis})")
-        ax.legend(loc="best", fontsize=8)
+        ax.legend(loc="upper right", fontsize=8)
 
     ax = axes[2, 0]
     _mark_events(ax, scenario, summary, label=False)
@@ -103,7 +107,7 @@ def plot_run(
     ax.plot(t, trace["flywheel_angle_y_rad"], lw=1.0, ls="--", color="k", label="flywheel angle about y")
     ax.set_ylabel("angle [rad]")
     ax.set_title("hip pitch and flywheel (upper-body) pitch")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("time [s]")
 
     ax = axes[2, 1]
@@ -113,7 +117,7 @@ def plot_run(
     ax.axhline(0.1, color="tab:red", lw=0.6, ls=":", label="final tilt limit 0.1 rad")
     ax.set_ylabel("angle [rad]")
     ax.set_title("torso tilt and flywheel (upper-body) roll")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("time [s]")
 
     outcome = "RECOVERED" if summary.get("recovered") else f"NOT RECOVERED: {summary.get('failure')}"
