@@ -227,6 +227,33 @@ def test_the_momentum_weights_follow_the_support_kind():
     assert [ax.qp.weights.flywheel_momentum for ax in ctl.axes] == [300.0, 100.0]
 
 
+def test_the_angle_weights_follow_the_support_kind():
+    """``w_flywheel_angle_point`` on a point support, ``w_flywheel_angle`` on the others (chosen at
+    ``reset``), and the rebuilt QP's angle cost is that weight."""
+    ctl = CpMpcController({"w_flywheel_angle": [3e5, 1e5], "w_flywheel_angle_point": [1e6, 3e5]}, ROBOT)
+    assert [ax.qp.weights.flywheel_angle for ax in ctl.axes] == [3e5, 1e5]
+    ctl.reset(estimate(support=ROCK))
+    assert [ax.qp.weights.flywheel_angle for ax in ctl.axes] == [1e6, 3e5]
+    ctl.step(estimate(t=0.0, support=ROCK))
+    assert ctl.n_solves == 1 and ctl.n_failures == 0
+    sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
+    ctl.reset(estimate(com=(0.0, -0.1), support=sole))
+    assert [ax.qp.weights.flywheel_angle for ax in ctl.axes] == [3e5, 1e5]
+    # a torso 0.12 rad over, at rest, the CP on the rock: both plans first turn further into the lean (the
+    # return on a point starts so) and return late; the heavier angle cost ends the horizon nearer upright
+    # (0.031 against 0.061 rad when this was written)
+    x0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.12])  # c, xi, p, tau, f, H, theta
+    end_angle = []
+    for weights in ([3e5, 1e5], [1e6, 3e5]):
+        point = CpMpcController({"w_flywheel_angle_point": weights}, ROBOT)
+        point.reset(estimate(support=ROCK))
+        ax = point.axes[0]
+        result = ax.workspace.solve(ax.qp.build(x0, 0.0, (0.0, 0.0), torque_Nm=190.0, angle_rad=(1.4, 1.4)))
+        assert result.ok
+        end_angle.append(float(ax.qp.unscale(result.z, x0).states[-1, -1]))
+    assert 0.0 < end_angle[1] < 0.7 * end_angle[0]
+
+
 def test_the_lean_map_gives_the_plan_the_equivalent_flywheels_angle():
     """Roll: 14 kg m^2 over 0.5 rad then 5 over 0.6 (the equivalent 1.1 rad reached at the ranges' end);
     pitch: one stage (the lean is the angle). The plan's angle state and its room follow the map."""

@@ -262,6 +262,11 @@ class CpMpcParams:
             the lateral 100 lifts the rock's 16-direction map from min / mean 0.691 / 0.937 to 0.752 /
             0.974 (``docs/sweeps/2026-12-23-hip-yaw``). Equal to ``w_flywheel_momentum`` by default; kept
             as its own parameter for studying the return on a point.
+        w_flywheel_angle_point: ``w_flywheel_angle`` on a point support. There a torque moves the CMP off
+            the one point the CoP has, so returning the upper body costs CP error and the plan, re-solved
+            every tick, kept putting the return at the end of its horizon: with the realistic sensor set
+            the torso stood 0.11-0.14 rad tilted for 2 s after a 396 N push at 202.5 deg, the commanded
+            torque about zero (``docs/sweeps/2026-12-24-rock-return``).
         flywheel_rate_residual: the torso's measured tilt rate less the model's ``H / I`` (the momentum
             the other links carry) is predicted to decay over this time constant, in [s], and the angle it
             adds enters the plan (0, the default: the model's ``theta_dot = H / I`` alone; 0.3 s made the
@@ -307,6 +312,7 @@ class CpMpcParams:
     w_flywheel_angle: tuple[float, float] = (3e5, 1e5)
     w_flywheel_momentum: tuple[float, float] = (300.0, 100.0)
     w_flywheel_momentum_point: tuple[float, float] = (300.0, 100.0)
+    w_flywheel_angle_point: tuple[float, float] = (3e5, 1e5)
     flywheel_rate_residual: float = 0.0
     w_terminal: float = 1e10
     w_angle_slack: float = 1e10
@@ -346,6 +352,14 @@ class CpMpcParams:
         scale = _table_i_mass_scale(robot)
         return (float(w[0]) * scale, float(w[1]) * scale)
 
+    def flywheel_angle_weights(self, point: bool = False) -> tuple[float, float]:
+        """Return the flywheel-angle weights (x axis, y axis), in [1/rad^2].
+
+        ``w_flywheel_angle``, or ``w_flywheel_angle_point`` on a point support (not scaled by the mass).
+        """
+        w = self.w_flywheel_angle_point if point else self.w_flywheel_angle
+        return (float(w[0]), float(w[1]))
+
     def __post_init__(self) -> None:
         # unset weights: Table I's in paper mode, this package's otherwise (frozen: set through object)
         if self.w_cp is None:
@@ -382,6 +396,7 @@ class CpMpcParams:
             "w_flywheel_angle",
             "w_flywheel_momentum",
             "w_flywheel_momentum_point",
+            "w_flywheel_angle_point",
         ):
             if min(getattr(self, name)) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
@@ -488,17 +503,19 @@ class CpMpcController(BalanceController):
         self._split_cache: dict[tuple[int, bytes], float] = {}
         self.push_event = PushEvent(p.push_resolve_threshold)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
-        self.axes: list[_AxisSolver] = self._make_axes(p.flywheel_momentum_weights(robot))
+        self.axes: list[_AxisSolver] = self._make_axes(point=False)
         self.record_qps = False
         self.recorded_qps: list[tuple[int, QpData]] = []
         self._reset_counters()
 
-    def _make_axes(self, momentum_weights: tuple[float, float]) -> list[_AxisSolver]:
-        """Build both axes' models, QPs and workspaces with these flywheel-momentum weights."""
+    def _make_axes(self, point: bool) -> list[_AxisSolver]:
+        """Build both axes' models, QPs and workspaces, with a point support's flywheel weights or not."""
         p: CpMpcParams = self.params
         robot = self.robot
         axes: list[_AxisSolver] = []
         torque_rate = p.torque_rate_weights(robot)
+        momentum_weights = p.flywheel_momentum_weights(robot, point=point)
+        angle_weights = p.flywheel_angle_weights(point=point)
         # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
         inertia = (robot.flywheel_inertia_kgm2[1], robot.flywheel_inertia_kgm2[0])
         for i in range(2):
@@ -517,7 +534,7 @@ class CpMpcController(BalanceController):
                 torque_rate=torque_rate[i],
                 cop_rate=p.w_cop_rate[i],
                 torque=p.w_torque[i],
-                flywheel_angle=p.w_flywheel_angle[i],
+                flywheel_angle=angle_weights[i],
                 flywheel_momentum=momentum_weights[i],
                 cop=0.0 if p.paper else p.w_cop[i],
                 terminal=p.w_terminal,
@@ -547,7 +564,7 @@ class CpMpcController(BalanceController):
         self.estimator.set_mass(robot.mass_kg)
         self._split_cache.clear()
         old = self.axes
-        self.axes = self._make_axes(self.params.flywheel_momentum_weights(robot, point=self._point_support))
+        self.axes = self._make_axes(point=self._point_support)
         for new, ax in zip(self.axes, old, strict=True):
             new.plan, new.knots_p, new.knots_tau = ax.plan, ax.knots_p, ax.knots_tau
 
@@ -620,8 +637,11 @@ class CpMpcController(BalanceController):
         if self.robot is not self.built_robot:  # a model mass followed in the last run
             self._use_robot(self.built_robot)
         momentum = p.flywheel_momentum_weights(self.robot, point=self._point_support)
-        if momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes):
-            self.axes = self._make_axes(momentum)
+        angle = p.flywheel_angle_weights(point=self._point_support)
+        if momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes) or angle != tuple(
+            ax.qp.weights.flywheel_angle for ax in self.axes
+        ):
+            self.axes = self._make_axes(point=self._point_support)
         self.push_event.reset()
         self.estimator.reset(estimate)
         self._cop = self.usable_support(estimate.support).closest_point(np.asarray(estimate.cop_in_world)[:2])
