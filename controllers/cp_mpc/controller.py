@@ -266,7 +266,9 @@ class CpMpcParams:
             the one point the CoP has, so returning the upper body costs CP error and the plan, re-solved
             every tick, kept putting the return at the end of its horizon: with the realistic sensor set
             the torso stood 0.11-0.14 rad tilted for 2 s after a 396 N push at 202.5 deg, the commanded
-            torque about zero (``docs/sweeps/2026-12-24-rock-return``).
+            torque about zero. A heavier weight returns it sooner but costs the ideal map a direction:
+            (1e6, 3e5) rock 337.5 deg 0.85 -> 0.72 of the bound, (6e5, 2e5) 202.5 deg 0.81 -> 0.63
+            (``docs/sweeps/2026-12-24-rock-return``); so equal to ``w_flywheel_angle`` by default.
         flywheel_rate_residual: the torso's measured tilt rate less the model's ``H / I`` (the momentum
             the other links carry) is predicted to decay over this time constant, in [s], and the angle it
             adds enters the plan (0, the default: the model's ``theta_dot = H / I`` alone; 0.3 s made the
