@@ -323,16 +323,16 @@ VERTICAL_HINGE_MAX_DEG = 25.0
 def leg_yaw_joint(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...]) -> str | None:
     """Return the hinge of ``joints`` most nearly vertical at ``data`` (a leg's hip yaw), if any is vertical.
 
-    Vertical: within :data:`VERTICAL_HINGE_MAX_DEG`; ``None`` when none is. ``data`` must hold a pose
-    after ``mj_kinematics`` (its ``xaxis`` are the joints' world axes). The stance builder turns a sole with
-    it; the whole-body layer gives it its own posture weight.
+    Vertical: one of :func:`vertical_hinges`; ``None`` when none is. ``data`` must hold a pose after
+    ``mj_kinematics`` (its ``xaxis`` are the joints' world axes). The stance builder turns a sole with it;
+    the whole-body layer gives it its own posture weight.
     """
-    best, best_z = None, math.cos(math.radians(VERTICAL_HINGE_MAX_DEG))
-    for name in joints:
-        z = abs(float(data.xaxis[model.joint(name).id][2]))
-        if z > best_z:
-            best, best_z = name, z
-    return best
+    vertical = set(vertical_hinges(model, data))
+    return max(
+        (name for name in joints if name in vertical),
+        key=lambda name: abs(float(data.xaxis[model.joint(name).id][2])),
+        default=None,
+    )
 
 
 def vertical_hinges(
