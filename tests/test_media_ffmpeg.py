@@ -4,6 +4,7 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,20 +75,18 @@ def test_a_path_the_user_chose_is_kept() -> None:
         mediapy.set_ffmpeg(saved)
 
 
-def _readme_python_example() -> str:
-    from pathlib import Path
+def test_the_readme_python_example_is_the_notebooks_first_cell() -> None:
+    """The README's Python block runs as written: the notebook test executes it, with no ffmpeg on PATH.
 
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    (It ran here on its own before; the notebook's first cell repeated the same run, so the block is that
+    cell now and ``tests/test_notebook.py`` checks its output: recovered, a video of > 200 frames.)
+    """
+    import nbformat
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "README.md").read_text()
     block = text.split("From Python:\n\n```python\n", 1)[1].split("```", 1)[0]
-    assert "surena_sim.run(" in block
-    return block
-
-
-@pytest.mark.slow
-def test_the_readme_python_example_runs_with_no_system_ffmpeg(tmp_path) -> None:
-    code = _readme_python_example() + "\nprint('frames', len(mediapy.read_video(result.paths['video'])))\n"
-    out = _python(code, _no_ffmpeg_env(tmp_path), tmp_path)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert "True" in out.stdout  # paper-rock recovers
-    frames = int(out.stdout.split("frames")[1])
-    assert frames > 200 and (tmp_path / "runs" / "paper-rock-cp_mpc" / "video.mp4").exists()
+    assert "surena_sim.run(" in block and "video=True" in block
+    nb = nbformat.read(root / "examples" / "quickstart.ipynb", as_version=4)
+    first = next(c for c in nb.cells if c.cell_type == "code")
+    assert first.source.strip() == block.strip()

@@ -27,8 +27,13 @@ def test_the_quickstart_notebook_runs_as_written(tmp_path, monkeypatch) -> None:
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
     assert "recovered: True" in text
+    # the first cell is the README's Python example (test_media_ffmpeg checks it is): its print, its video
+    first = next(o for o in nb.cells if o.cell_type == "code").outputs
+    assert "".join(o.get("text", "") for o in first if o.output_type == "stream").startswith("True [")
+    frames = int(text.split(" frames x height")[0].rsplit("(", 1)[1].split(",")[0])
+    assert frames > 200
     assert "angle_deg,max_force_N" in text and len(text.split("angle_deg")[1].strip().splitlines()) == 5
     data = [o["data"] for o in outputs if o.output_type in ("display_data", "execute_result")]
     assert sum("image/png" in d for d in data) == 2  # the run's plot and the stress map
     assert any("<video" in d.get("text/html", "") for d in data)  # the video, inline
-    assert (tmp_path / "runs" / "quickstart-rock" / "video.mp4").stat().st_size > 100_000
+    assert (tmp_path / "runs" / "paper-rock-cp_mpc" / "video.mp4").stat().st_size > 100_000
