@@ -214,14 +214,16 @@ class SupportPolygon:
         return bool(np.all(A @ p <= b + 1e-12))
 
 
-def check_inset(margin_m: float, max_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION) -> None:
+def check_inset(
+    margin_m: float, max_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION, margin_key: str = "support_margin"
+) -> None:
     """Check a safety inset: ``margin_m >= 0`` [m] and ``0 < max_fraction < 1``.
 
-    Raises ``ValueError`` naming the controllers' key (``support_margin``, ``support_margin_fraction``); the
+    Raises ``ValueError`` naming the controllers' key (``margin_key``, ``support_margin_fraction``); the
     controllers' parameters and :class:`SupportInset` check them the same way.
     """
     if not margin_m >= 0:
-        raise ValueError(f"support_margin must be >= 0, got {margin_m}")
+        raise ValueError(f"{margin_key} must be >= 0, got {margin_m}")
     if not 0 < max_fraction < 1:
         raise ValueError(f"support_margin_fraction must be in (0, 1), got {max_fraction}")
 
@@ -248,6 +250,13 @@ class SupportInset:
         self.max_fraction = float(max_fraction)
         self._footprint: SupportPolygon | None = None
         self._usable: SupportPolygon | None = None
+
+    def set_margin(self, margin_m: float) -> None:
+        """Use another margin from now on, in [m] (>= 0): a controller choosing it per stance at reset."""
+        check_inset(margin_m, self.max_fraction)
+        if float(margin_m) != self.margin_m:
+            self.margin_m = float(margin_m)
+            self._footprint = self._usable = None
 
     def __call__(self, footprint: SupportPolygon) -> SupportPolygon:
         """Return the usable region of ``footprint``."""

@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 from surena_controllers.cp_mpc import CpMpcController
-from surena_controllers.cp_mpc.controller import PushEvent
+from surena_controllers.cp_mpc.controller import PushEvent, PushOver
 
 from surena_sim.controller import BalanceController, build_controller
 from surena_sim.errors import ControllerError
 from surena_sim.flywheel import FlywheelLimits, LeanMap
-from surena_sim.state import RobotParams, StateEstimate
+from surena_sim.state import FootWrench, RobotParams, StateEstimate
 from surena_sim.support import SupportPolygon
 
 ROBOT = RobotParams.table_i()
@@ -62,6 +62,9 @@ def test_is_a_balance_controller_with_frozen_params():
         {"flywheel_rate_residual": -0.3},
         {"torque_limit": -1.0},
         {"oracle": 1},
+        {"support_margin_double": -0.01},
+        {"w_torque_rate_return": [0.1, 0.0]},
+        {"return_after": 0.0},
     ],
 )
 def test_bad_params_raise_controller_error(params):
@@ -252,6 +255,124 @@ def test_the_angle_weights_follow_the_support_kind():
         assert result.ok
         end_angle.append(float(ax.qp.unscale(result.z, x0).states[-1, -1]))
     assert 0.0 < end_angle[1] < 0.7 * end_angle[0]
+
+
+def _feet(*loaded: str) -> dict[str, FootWrench]:
+    w = 98.0 * 9.81 / max(len(loaded), 1)
+    return {
+        side: FootWrench(
+            np.array([0.0, 0.0, w if side in loaded else 0.0]),
+            np.zeros(3),
+            np.array([0.0, y, 0.0]),
+            np.array([0.0, y]) if side in loaded else np.full(2, np.nan),
+            side in loaded,
+        )
+        for side, y in (("left", 0.1), ("right", -0.1))
+    }
+
+
+def test_the_inset_on_two_feet_is_support_margin_double():
+    """Both soles loaded at ``reset``: the plan's CoP stays ``support_margin_double`` inside the polygon's
+    edges; one sole: ``support_margin``. The whole-body layer holds the same object (its identity kept)."""
+    both = SupportPolygon.rectangle(np.array([0.0, 0.0]), 0.25, 0.35)
+    sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
+    ctl = CpMpcController({}, ROBOT)
+    inset = ctl.usable_support
+    assert ctl.params.support_margin == 0.01 and ctl.params.support_margin_double == 0.03
+    on_both = dataclasses.replace(
+        estimate(com=(0.0, 0.0), support=both), foot_wrenches=_feet("left", "right")
+    )
+    ctl.reset(on_both)
+    lo, hi = ctl.usable_support(both).bounds()
+    assert ctl.usable_support is inset
+    np.testing.assert_allclose([*lo, *hi], [-0.095, -0.145, 0.095, 0.145], atol=1e-12)
+    ctl.step(on_both)
+    assert ctl.n_solves == 1 and ctl.n_failures == 0
+    ctl.reset(dataclasses.replace(estimate(support=sole), foot_wrenches=_feet("right")))
+    lo, hi = ctl.usable_support(sole).bounds()
+    np.testing.assert_allclose([*lo, *hi], [-0.115, -0.165, 0.115, -0.035], atol=1e-12)
+    same = CpMpcController({"support_margin_double": None}, ROBOT)
+    same.reset(on_both)
+    lo, hi = same.usable_support(both).bounds()
+    np.testing.assert_allclose([*lo, *hi], [-0.115, -0.165, 0.115, 0.165], atol=1e-12)
+
+
+def test_a_push_is_over_when_its_low_passed_estimate_has_been_quiet():
+    """Nothing is over before a push; 30 N noise peaks on a 10 N bias (the realistic set's estimate after a
+    push) keep the per-sample loudness flickering but not the low-passed estimate; a new push restarts."""
+    over = PushOver(threshold_N=20.0, after_s=1.0)
+    rng = np.random.default_rng(0)
+    assert not any(over.update(0.001 * k, np.array([10.0, 0.0])) for k in range(2000))
+    assert not over.update(2.0, np.array([500.0, 0.0]))  # a 50 ms push
+    for k in range(1, 50):
+        over.update(2.0 + 0.001 * k, np.array([500.0, 0.0]))
+    states, loud_samples = [], 0
+    for k in range(50, 3000):
+        noise = rng.normal(0.0, 8.0, 2) + (np.array([25.0, 0.0]) if k % 97 == 0 else 0.0)
+        force = np.array([10.0, 0.0]) + noise
+        loud_samples += np.hypot(*force) > 20.0
+        states.append(over.update(2.0 + 0.001 * k, force))
+    assert loud_samples > 50  # the per-sample estimate crosses 20 N again and again
+    first = states.index(True)
+    # over after the push (50 ms), the low-pass's decay from 500 N to 20 N (0.3 s) and 1 s; for good
+    assert 1.3 <= 0.001 * (first + 50) <= 1.4 and all(states[first:])
+    again = [over.update(5.0 + 0.001 * k, np.array([300.0, 0.0])) for k in range(20)]
+    assert not again[-1] and sum(again) < 10  # a new push: not over within a few ms of it
+    over.reset()
+    assert not over.update(6.0, np.zeros(2))
+
+
+def test_on_a_point_the_return_weights_follow_the_push():
+    """On the rock the torque-rate weights drop to ``w_torque_rate_return`` (scaled by the mass like the
+    default) once the push estimate has been quiet ``return_after`` seconds, and come back with the next push;
+    never before the first push, never off a point; the plans carried over."""
+    ctl = CpMpcController({}, ROBOT)
+    default = [1.0, 0.1]
+    weights = lambda c: [ax.qp.weights.torque_rate for ax in c.axes]  # noqa: E731
+    push = np.array([300.0, 0.0, 0.0])
+    ctl.reset(estimate(support=ROCK))
+    for k in range(150):  # 1.5 s at 100 Hz before any push: quiet, but nothing to return from
+        ctl.step(estimate(t=0.01 * k, support=ROCK))
+    assert weights(ctl) == default
+    oracle = CpMpcController({"oracle": True}, ROBOT)  # the true push as its estimate
+    oracle.reset(estimate(support=ROCK))
+    for k in range(300):
+        t = 0.01 * k
+        oracle.step(estimate(t=t, support=ROCK, push=push if 1.5 <= t < 1.55 else None))
+        if abs(t - 2.5) < 1e-9:  # 0.96 s after the last loud sample
+            assert weights(oracle) == default
+    assert weights(oracle) == pytest.approx([0.01, 0.001])
+    plan = oracle.axes[0].plan
+    assert plan is not None
+    oracle.step(estimate(t=3.0, support=ROCK, push=push))
+    assert weights(oracle) == default and oracle.n_failures == 0
+    light = dataclasses.replace(ROBOT, mass_kg=ROBOT.mass_kg / 3.0)
+    assert oracle.params.torque_rate_weights(light, returning=True) == pytest.approx((0.09, 0.009))
+    sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
+    flat = CpMpcController({"oracle": True}, ROBOT)
+    flat.reset(estimate(support=sole))
+    for k in range(300):
+        t = 0.01 * k
+        flat.step(estimate(t=t, support=sole, push=push if 1.5 <= t < 1.55 else None))
+    assert weights(flat) == default
+
+
+def test_the_return_weights_plan_a_firmer_return_of_a_lean_on_the_rock():
+    """A torso 0.12 rad over at rest on the rock: with the return's torque-rate weight the plan asks larger
+    torques and ends its horizon nearer upright (max |tau| 14.0 against 4.4 N m, end 0.033 against 0.061
+    rad when this was written)."""
+    x0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.12])  # c, xi, p, tau, f, H, theta
+    out = []
+    for returning in (False, True):
+        ctl = CpMpcController({}, ROBOT)
+        ctl.reset(estimate(support=ROCK))
+        ax = ctl._make_axes(point=True, returning=returning)[0]
+        result = ax.workspace.solve(ax.qp.build(x0, 0.0, (0.0, 0.0), torque_Nm=190.0, angle_rad=(1.4, 1.4)))
+        assert result.ok
+        states = ax.qp.unscale(result.z, x0).states
+        out.append((float(np.abs(states[:, 3]).max()), float(states[-1, -1])))
+    (tau_default, end_default), (tau_return, end_return) = out
+    assert tau_return > 1.5 * tau_default and 0.0 < end_return < 0.8 * end_default
 
 
 def test_the_lean_map_gives_the_plan_the_equivalent_flywheels_angle():

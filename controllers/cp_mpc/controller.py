@@ -93,6 +93,8 @@ SPLIT_HOLD_ANGLE_RATIO = 0.2
 """The split is held while the upper-body tilt exceeds this fraction of its limit."""
 PUSH_EVENT_GAP_S = 0.1
 """A push estimate below ``push_resolve_threshold`` for this long ends a push event, in [s]."""
+PUSH_OVER_FILTER_S = 0.1
+"""Time constant of :class:`PushOver`'s low-pass of the push estimate, in [s]."""
 PAPER_W_CP = (1.0, 1.0)
 PAPER_W_TORQUE_RATE = (3.0, 1.0)
 """Table I's CP and torque-rate weights (``alpha_1 / alpha_5``, ``alpha_2 / alpha_6``), SI."""
@@ -162,6 +164,50 @@ class PushEvent:
         return True
 
 
+@dataclass
+class PushOver:
+    """Whether a push is over: its estimate, low-passed, below a threshold for a while.
+
+    The per-sample estimate of a robot with noisy sensors and a model error crosses a loudness threshold now
+    and then long after the push (the realistic set: 20-35 N peaks for seconds, about 10 N on average); the
+    low-passed vector stays below it.
+
+    Attributes:
+        threshold_N: the low-passed estimate's magnitude below which the push is quiet, in [N].
+        after_s: quiet time after which the push is over, in [s].
+        filter_s: time constant of the first-order low-pass, in [s].
+        force_in_world: the low-passed horizontal estimate, shape ``(2,)`` in [N].
+
+    """
+
+    threshold_N: float
+    after_s: float
+    filter_s: float = PUSH_OVER_FILTER_S
+    force_in_world: np.ndarray = field(default_factory=lambda: np.zeros(2), init=False)
+    _last_loud_s: float = field(default=-math.inf, init=False, repr=False)
+    _last_t_s: float | None = field(default=None, init=False, repr=False)
+
+    def reset(self) -> None:
+        """Forget every push."""
+        self.force_in_world = np.zeros(2)
+        self._last_loud_s = -math.inf
+        self._last_t_s = None
+
+    def update(self, t_s: float, force_in_world: np.ndarray) -> bool:
+        """Add the estimate at ``t_s`` [s] (shape ``(>=2,)`` in [N]); return whether a push is over.
+
+        ``False`` before the first push (nothing to be over), during it and for ``after_s`` after it.
+        """
+        dt = 0.0 if self._last_t_s is None else max(t_s - self._last_t_s, 0.0)
+        self._last_t_s = t_s
+        gain = min(1.0, dt / self.filter_s) if dt > 0.0 else 1.0
+        horizontal = np.asarray(force_in_world, dtype=float)[:2]
+        self.force_in_world = self.force_in_world + gain * (horizontal - self.force_in_world)
+        if math.hypot(float(self.force_in_world[0]), float(self.force_in_world[1])) > self.threshold_N:
+            self._last_loud_s = t_s
+        return math.isfinite(self._last_loud_s) and t_s - self._last_loud_s >= self.after_s
+
+
 def _table_i_mass_scale(robot: RobotParams) -> float:
     """Return ``(98 kg / robot.mass_kg)^2``, the factor on the weights set for Table I's mass.
 
@@ -191,6 +237,14 @@ class CpMpcParams:
         support_margin_fraction: the inset takes at most this fraction of an edge's distance from the
             support's centre (default ``DEFAULT_SUPPORT_MARGIN_FRACTION``, 0.4: 1.2 cm of a 2 cm beam are
             used, where the whole-body layer's contact points lie, ``surena_sim.terrains.lumber``).
+        support_margin_double: the inset on two feet (both soles loaded at ``reset``), in [m]; ``None``:
+            ``support_margin``. With both feet down the CoP at a corner of the polygon is one sole's corner
+            carrying the whole load, and with the realistic sensor set the sole pivoted on it: the floor's
+            rear diagonals (135 / 225 deg) lost by the stance foot's tilt at 0.71 of the bound. 3 cm keeps
+            the CoP off the corner: realistic floor map min / mean 0.708 / 0.830 -> 0.736 / 0.819, ideal
+            0.851 / 0.902 -> 0.848 / 0.877 (``docs/sweeps/2026-12-24-point-return``); on one foot it costs
+            the beam's 135 deg (0.812 -> 0.782, ``docs/sweeps/2026-12-24-model-mass``), so there the inset
+            stays ``support_margin``.
         torque_limit: ``|Hdot|`` bound, the same on both axes, in [N m] (0 disables the hip strategy);
             default: the robot's per-axis limits (``robot.flywheel``, derived from its motors, 190 N m cap).
         flywheel_angle_limit: ``|theta|`` bound, the same on both axes, in [rad] (default formulation only);
@@ -244,6 +298,18 @@ class CpMpcParams:
         w_torque_rate: ``Hddot`` weight ``alpha_2 / alpha_6``, in [1/(N m/s)^2]; unset:
             ``DEFAULT_W_TORQUE_RATE`` (1 sagittal, 0.1 lateral) scaled by the robot's mass (see
             :meth:`torque_rate_weights`), with ``paper = true`` Table I's 3 and 1.
+        w_torque_rate_return: the ``Hddot`` weights on a point support (the rock, ``SupportPolygon.kind ==
+            "point"`` at ``reset``) once a push has been over for ``return_after`` seconds (the estimate,
+            low-passed over 0.1 s, below ``push_resolve_threshold``: :class:`PushOver`), for Table I's
+            98 kg and scaled by the robot's mass as the default is; ``None``: no change. On a point the
+            flywheel is the only way to move the CMP, and the plan's return of the upper body (a small turn
+            further into the lean, then back) asked torques of a few N m: with the realistic sensor set
+            and model error the body did not realise them and the torso stood 0.11-0.14 rad over for
+            seconds (rock 202.5 deg, 396 N). A hundredth of the default asks for a firmer return; during
+            the push and the capture a lower weight jerked the stance foot off its point (a tenth, all run:
+            ideal sensors, 337.5 deg, 567 N), so it waits (``docs/sweeps/2026-12-24-point-return``). Not
+            used in paper mode.
+        return_after: see ``w_torque_rate_return``, in [s] (> 0).
         w_cop_rate: ``pdot`` weight ``alpha_3 / alpha_7``.
         w_torque: ``Hdot`` weight ``alpha_4 / alpha_8``.
         w_cop: CoP offset from the support centre, in [1/m^2] (not in the paper, 0 in paper mode): with the
@@ -296,6 +362,7 @@ class CpMpcParams:
     first_step: float = 0.005
     support_margin: float = DEFAULT_SUPPORT_MARGIN_M
     support_margin_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION
+    support_margin_double: float | None = 0.03
     torque_limit: float | None = None
     flywheel_angle_limit: float | None = None
     torque_limit_shape: str | None = None
@@ -308,6 +375,8 @@ class CpMpcParams:
     terminal_cop_margin: float = 0.02
     w_cp: tuple[float, float] | None = None
     w_torque_rate: tuple[float, float] | None = None
+    w_torque_rate_return: tuple[float, float] | None = (0.01, 0.001)
+    return_after: float = 1.0
     w_cop_rate: tuple[float, float] = (1e-6, 1e-6)
     w_torque: tuple[float, float] = (1e-3, 1e-3)
     w_cop: tuple[float, float] = (1e5, 1e5)
@@ -327,14 +396,18 @@ class CpMpcParams:
     eps_abs: float = 1e-7
     max_iter: int = 30
 
-    def torque_rate_weights(self, robot: RobotParams) -> tuple[float, float]:
+    def torque_rate_weights(self, robot: RobotParams, returning: bool = False) -> tuple[float, float]:
         """Return the ``Hddot`` weights (x axis, y axis) for ``robot``, in [1/(N m/s)^2].
 
         ``w_torque_rate`` as given; unset, Table I's in paper mode, else ``DEFAULT_W_TORQUE_RATE`` (set for
         Table I's 98 kg) times ``(98 kg / robot.mass_kg)^2``: a lighter robot's torques are as much smaller,
         and the same weight would let them jerk (the Unitree G1, 33 kg, slipped its foot off the rock in the
-        scaled paper push with the unscaled weight).
+        scaled paper push with the unscaled weight). With ``returning`` (on a point support after a push)
+        and ``w_torque_rate_return`` set (not in paper mode): that, times the same mass scale.
         """
+        if returning and self.w_torque_rate_return is not None and not self.paper:
+            scale = _table_i_mass_scale(robot)
+            return (float(self.w_torque_rate_return[0]) * scale, float(self.w_torque_rate_return[1]) * scale)
         if self.w_torque_rate is not None:
             return (float(self.w_torque_rate[0]), float(self.w_torque_rate[1]))
         if self.paper:
@@ -373,6 +446,8 @@ class CpMpcParams:
         if self.flywheel_angle_limit is not None and not self.flywheel_angle_limit > 0:
             raise ValueError(f"flywheel_angle_limit must be > 0, got {self.flywheel_angle_limit}")
         check_inset(self.support_margin, self.support_margin_fraction)
+        if self.support_margin_double is not None:
+            check_inset(self.support_margin_double, self.support_margin_fraction, "support_margin_double")
         if self.torque_limit is not None and self.torque_limit < 0:
             raise ValueError(f"torque_limit must be >= 0, got {self.torque_limit}")
         for name in ("torque_limit_shape", "angle_limit_shape"):
@@ -402,6 +477,10 @@ class CpMpcParams:
         ):
             if min(getattr(self, name)) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.w_torque_rate_return is not None and min(self.w_torque_rate_return) <= 0:
+            raise ValueError(f"w_torque_rate_return must be > 0, got {self.w_torque_rate_return}")
+        if not self.return_after > 0:
+            raise ValueError(f"return_after must be > 0, got {self.return_after}")
         if (self.w_torque_rate is not None and min(self.w_torque_rate) <= 0) or min(self.w_cop_rate) <= 0:
             raise ValueError("w_torque_rate and w_cop_rate must be > 0 (they keep the QP strictly convex)")
         if self.w_terminal <= 0 or self.w_angle_slack <= 0:
@@ -494,6 +573,7 @@ class CpMpcController(BalanceController):
         #: the reduced model the controller was built with (``self.robot``: the one it plans with now)
         self.built_robot = robot
         self._point_support = False
+        self._returning = False
         self.n_model_updates = 0
         self.normal_force_N = robot.weight_N
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
@@ -504,18 +584,22 @@ class CpMpcController(BalanceController):
         self._split_shapes = "disc" in (self.limits.torque_shape, self.limits.angle_shape)
         self._split_cache: dict[tuple[int, bytes], float] = {}
         self.push_event = PushEvent(p.push_resolve_threshold)
+        self.push_over = PushOver(p.push_resolve_threshold, p.return_after)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.axes: list[_AxisSolver] = self._make_axes(point=False)
         self.record_qps = False
         self.recorded_qps: list[tuple[int, QpData]] = []
         self._reset_counters()
 
-    def _make_axes(self, point: bool) -> list[_AxisSolver]:
-        """Build both axes' models, QPs and workspaces, with a point support's flywheel weights or not."""
+    def _make_axes(self, point: bool, returning: bool = False) -> list[_AxisSolver]:
+        """Build both axes' models, QPs and workspaces (a point support's weights with ``point``).
+
+        ``returning``: on a point, the return's torque-rate weights (``w_torque_rate_return``).
+        """
         p: CpMpcParams = self.params
         robot = self.robot
         axes: list[_AxisSolver] = []
-        torque_rate = p.torque_rate_weights(robot)
+        torque_rate = p.torque_rate_weights(robot, returning=point and returning)
         momentum_weights = p.flywheel_momentum_weights(robot, point=point)
         angle_weights = p.flywheel_angle_weights(point=point)
         # inertia about y turns the sagittal (x) CP, about x the lateral (y) CP
@@ -565,8 +649,19 @@ class CpMpcController(BalanceController):
         self.normal_force_N = robot.weight_N
         self.estimator.set_mass(robot.mass_kg)
         self._split_cache.clear()
+        self._rebuild_axes()
+
+    def _follow_return(self, t: float, force: np.ndarray) -> None:
+        """On a point support: the return's torque-rate weights once a push is ``return_after`` over."""
+        returning = self.push_over.update(t, force)
+        if returning != self._returning:
+            self._returning = returning
+            self._rebuild_axes()
+
+    def _rebuild_axes(self) -> None:
+        """Rebuild the axes for the current model and weights, keeping their plans (warm starts lost)."""
         old = self.axes
-        self.axes = self._make_axes(point=self._point_support)
+        self.axes = self._make_axes(point=self._point_support, returning=self._returning)
         for new, ax in zip(self.axes, old, strict=True):
             new.plan, new.knots_p, new.knots_tau = ax.plan, ax.knots_p, ax.knots_tau
 
@@ -636,15 +731,23 @@ class CpMpcController(BalanceController):
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         p: CpMpcParams = self.params
         self._point_support = estimate.support.kind == "point"
+        self._returning = False
+        feet = sum(bool(w.in_contact) for w in estimate.foot_wrenches.values())
+        double = p.support_margin if p.support_margin_double is None else p.support_margin_double
+        self.usable_support.set_margin(double if feet >= 2 else p.support_margin)
         if self.robot is not self.built_robot:  # a model mass followed in the last run
             self._use_robot(self.built_robot)
         momentum = p.flywheel_momentum_weights(self.robot, point=self._point_support)
         angle = p.flywheel_angle_weights(point=self._point_support)
-        if momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes) or angle != tuple(
-            ax.qp.weights.flywheel_angle for ax in self.axes
+        torque_rate = p.torque_rate_weights(self.robot)
+        if (
+            momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes)
+            or angle != tuple(ax.qp.weights.flywheel_angle for ax in self.axes)
+            or torque_rate != tuple(ax.qp.weights.torque_rate for ax in self.axes)
         ):
             self.axes = self._make_axes(point=self._point_support)
         self.push_event.reset()
+        self.push_over.reset()
         self.estimator.reset(estimate)
         self._cop = self.usable_support(estimate.support).closest_point(np.asarray(estimate.cop_in_world)[:2])
         for ax in self.axes:
@@ -663,6 +766,8 @@ class CpMpcController(BalanceController):
         else:
             force = self.estimator.update(estimate)
         self.push_event.update(t, force)
+        if self._point_support and p.w_torque_rate_return is not None and not p.paper:
+            self._follow_return(t, force)
         due = t - self._t_solve >= p.resolve_period - 1e-9
         if not due and self.resolve_on_push:
             due = bool(np.max(np.abs(force[:2] - self._force_at_solve[:2])) > p.push_resolve_threshold)
