@@ -273,12 +273,14 @@ def _feet(*loaded: str) -> dict[str, FootWrench]:
 
 def test_the_inset_on_two_feet_is_support_margin_double():
     """Both soles loaded at ``reset``: the plan's CoP stays ``support_margin_double`` inside the polygon's
-    edges; one sole: ``support_margin``. The whole-body layer holds the same object (its identity kept)."""
+    edges; one sole: ``support_margin``; unset (the default): ``support_margin`` on both. The whole-body layer
+    holds the same object (its identity kept)."""
     both = SupportPolygon.rectangle(np.array([0.0, 0.0]), 0.25, 0.35)
     sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
-    ctl = CpMpcController({}, ROBOT)
+    assert CpMpcController({}, ROBOT).params.support_margin_double is None  # off by default: one inset
+    ctl = CpMpcController({"support_margin_double": 0.03}, ROBOT)
     inset = ctl.usable_support
-    assert ctl.params.support_margin == 0.01 and ctl.params.support_margin_double == 0.03
+    assert ctl.params.support_margin == 0.01
     on_both = dataclasses.replace(
         estimate(com=(0.0, 0.0), support=both), foot_wrenches=_feet("left", "right")
     )
@@ -291,7 +293,7 @@ def test_the_inset_on_two_feet_is_support_margin_double():
     ctl.reset(dataclasses.replace(estimate(support=sole), foot_wrenches=_feet("right")))
     lo, hi = ctl.usable_support(sole).bounds()
     np.testing.assert_allclose([*lo, *hi], [-0.115, -0.165, 0.115, -0.035], atol=1e-12)
-    same = CpMpcController({"support_margin_double": None}, ROBOT)
+    same = CpMpcController({}, ROBOT)
     same.reset(on_both)
     lo, hi = same.usable_support(both).bounds()
     np.testing.assert_allclose([*lo, *hi], [-0.115, -0.165, 0.115, 0.165], atol=1e-12)

@@ -243,8 +243,10 @@ class CpMpcParams:
             rear diagonals (135 / 225 deg) lost by the stance foot's tilt at 0.71 of the bound. 3 cm keeps
             the CoP off the corner: realistic floor map min / mean 0.708 / 0.830 -> 0.736 / 0.819, ideal
             0.851 / 0.902 -> 0.848 / 0.877 (``docs/sweeps/2026-12-24-point-return``); on one foot it costs
-            the beam's 135 deg (0.812 -> 0.782, ``docs/sweeps/2026-12-24-model-mass``), so there the inset
-            stays ``support_margin``.
+            the beam's 135 deg (0.812 -> 0.782, ``docs/sweeps/2026-12-24-model-mass``). Not the default:
+            on the Unitree G1's 17 cm soles 3 cm cost its floor map's forward and backward pushes (0 deg
+            0.91 -> at most 0.73, below the 0.7 asked of it in other directions too); an inset scaled to the
+            soles was not measured.
         torque_limit: ``|Hdot|`` bound, the same on both axes, in [N m] (0 disables the hip strategy);
             default: the robot's per-axis limits (``robot.flywheel``, derived from its motors, 190 N m cap).
         flywheel_angle_limit: ``|theta|`` bound, the same on both axes, in [rad] (default formulation only);
@@ -362,7 +364,7 @@ class CpMpcParams:
     first_step: float = 0.005
     support_margin: float = DEFAULT_SUPPORT_MARGIN_M
     support_margin_fraction: float = DEFAULT_SUPPORT_MARGIN_FRACTION
-    support_margin_double: float | None = 0.03
+    support_margin_double: float | None = None
     torque_limit: float | None = None
     flywheel_angle_limit: float | None = None
     torque_limit_shape: str | None = None
