@@ -244,9 +244,9 @@ class CpMpcParams:
             the CoP off the corner: realistic floor map min / mean 0.708 / 0.830 -> 0.736 / 0.819, ideal
             0.851 / 0.902 -> 0.848 / 0.877 (``docs/sweeps/2026-12-24-point-return``); on one foot it costs
             the beam's 135 deg (0.812 -> 0.782, ``docs/sweeps/2026-12-24-model-mass``). Not the default:
-            on the Unitree G1's 17 cm soles 3 cm cost its floor map's forward and backward pushes (0 deg
-            0.91 -> at most 0.73, below the 0.7 asked of it in other directions too); an inset scaled to the
-            soles was not measured.
+            on the Unitree G1's 17 cm soles 3 cm cost its floor map four directions below 0.7 (min / mean
+            0.752 / 0.843 -> 0.650 / 0.778: 0 and 180 deg 0.65); an inset scaled to the soles was not
+            measured.
         torque_limit: ``|Hdot|`` bound, the same on both axes, in [N m] (0 disables the hip strategy);
             default: the robot's per-axis limits (``robot.flywheel``, derived from its motors, 190 N m cap).
         flywheel_angle_limit: ``|theta|`` bound, the same on both axes, in [rad] (default formulation only);
@@ -311,7 +311,9 @@ class CpMpcParams:
             the push and the capture a lower weight jerked the stance foot off its point (a tenth, all run:
             ideal sensors, 337.5 deg, 567 N), so it waits (``docs/sweeps/2026-12-24-point-return``). Not
             used in paper mode.
-        return_after: see ``w_torque_rate_return``, in [s] (> 0).
+        return_after: see ``w_torque_rate_return``, in [s] (> 0); longer than the run (``--set
+            controller.params.return_after=1e9``) turns the return's weights off from a scenario file or
+            the command line, where ``None`` cannot be written.
         w_cop_rate: ``pdot`` weight ``alpha_3 / alpha_7``.
         w_torque: ``Hdot`` weight ``alpha_4 / alpha_8``.
         w_cop: CoP offset from the support centre, in [1/m^2] (not in the paper, 0 in paper mode): with the
