@@ -216,6 +216,12 @@ def _table_i_mass_scale(robot: RobotParams) -> float:
     return (RobotParams.table_i().mass_kg / robot.mass_kg) ** 2
 
 
+def _for_mass(weights: tuple[float, float], robot: RobotParams) -> tuple[float, float]:
+    """Return per-axis ``weights`` set for Table I's mass, scaled to ``robot``'s (``_table_i_mass_scale``)."""
+    scale = _table_i_mass_scale(robot)
+    return (float(weights[0]) * scale, float(weights[1]) * scale)
+
+
 @dataclass(frozen=True)
 class CpMpcParams:
     """Parameters of ``cp_mpc`` (scenario ``[controller.params]``); tuples are ``(x axis, y axis)`` of the CP.
@@ -410,14 +416,12 @@ class CpMpcParams:
         and ``w_torque_rate_return`` set (not in paper mode): that, times the same mass scale.
         """
         if returning and self.w_torque_rate_return is not None and not self.paper:
-            scale = _table_i_mass_scale(robot)
-            return (float(self.w_torque_rate_return[0]) * scale, float(self.w_torque_rate_return[1]) * scale)
+            return _for_mass(self.w_torque_rate_return, robot)
         if self.w_torque_rate is not None:
             return (float(self.w_torque_rate[0]), float(self.w_torque_rate[1]))
         if self.paper:
             return PAPER_W_TORQUE_RATE
-        scale = _table_i_mass_scale(robot)
-        return (DEFAULT_W_TORQUE_RATE[0] * scale, DEFAULT_W_TORQUE_RATE[1] * scale)
+        return _for_mass(DEFAULT_W_TORQUE_RATE, robot)
 
     def flywheel_momentum_weights(self, robot: RobotParams, point: bool = False) -> tuple[float, float]:
         """Return the flywheel-momentum weights (x axis, y axis) for ``robot``, in [1/(N m s)^2].
@@ -428,8 +432,7 @@ class CpMpcParams:
         0.1-0.4 rad with a 2 s period on the rock for seconds after the scaled paper push).
         """
         w = self.w_flywheel_momentum_point if point else self.w_flywheel_momentum
-        scale = _table_i_mass_scale(robot)
-        return (float(w[0]) * scale, float(w[1]) * scale)
+        return _for_mass(w, robot)
 
     def flywheel_angle_weights(self, point: bool = False) -> tuple[float, float]:
         """Return the flywheel-angle weights (x axis, y axis), in [1/rad^2].

@@ -2,10 +2,8 @@
 import sys
 import mujoco
 import numpy as np
-from surena_sim import runner
 from surena_sim.plants import mujoco as pm
-from surena_sim.scenario import load_scenario
-from surena_sim.stress import sweep
+from stress_run import stress_run
 log = []
 orig = pm.MujocoPlant.step
 def step(self, cmd, pushes):
@@ -21,11 +19,6 @@ def step(self, cmd, pushes):
     log.append((d.time, normal, d.ncon))
     return out
 pm.MujocoPlant.step = step
-scen, angle, force = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-base = load_scenario(scen, sys.argv[4:])
-st = sweep.StressSettings(controller=base.controller.name)
-s = sweep.stress_scenario(base, st, angle, st.durations_s[0], force)
-r = runner.run(s, progress=False, write_outputs=False)
-print(r.recovered, r.summary.get("failure"))
+stress_run(sys.argv[1:])
 for t, n, k in log[-15:]:
     print(f"t {t:.3f} terrain contact normal {n:8.1f} N, contacts {k}")

@@ -2,9 +2,7 @@
 sample above 20 N, its max / mean per 0.25 s window, and when the return weights switched."""
 import sys, numpy as np
 import surena_controllers.cp_mpc.controller as C
-from surena_sim import runner
-from surena_sim.scenario import load_scenario
-from surena_sim.stress import sweep
+from stress_run import stress_run
 log, switches = [], []
 orig = C.PushEvent.update
 def upd(self, t, f):
@@ -20,12 +18,7 @@ if hasattr(C.CpMpcController, "_follow_return"):
         if self._returning != before:
             switches.append((round(t, 3), self._returning))
     C.CpMpcController._follow_return = ret
-scen, angle, force = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-base = load_scenario(scen, sys.argv[4:])
-st = sweep.StressSettings(controller=base.controller.name)
-s = sweep.stress_scenario(base, st, angle, st.durations_s[0], force)
-r = runner.run(s, progress=False, write_outputs=False)
-print(r.recovered, r.summary.get("failure"))
+stress_run(sys.argv[1:])
 a = np.array(log)
 loud = a[a[:, 1] > 20.0]
 print("return weights switched (t, on):", switches)
