@@ -64,9 +64,10 @@ def test_joint_filter_with_the_planned_acceleration_beats_differentiating_the_co
 
 def test_joint_filter_fades_onto_a_motion_that_was_not_planned() -> None:
     """An impact-like burst the plan does not know (200 rad/s^2 for 10 ms, 2 rad/s gained; the plan says
-    0): with the innovation fade the filter's worst velocity error over the following 0.2 s is under 0.6 of
-    the filter's without it (measured 0.62 vs 1.45 rad/s) and its mean error under half (0.030 vs 0.097),
-    which lags behind on its 3 rad/s^2 process noise."""
+    0): with the innovation fade (its default gate, NIS 4) the filter's worst velocity error over the
+    following 0.2 s is under 0.6 of the filter's without it (measured 0.57 vs 1.39 rad/s) and its mean error
+    under half (0.022 vs 0.088), which lags behind on its 3 rad/s^2 process noise; the former gate (NIS 9)
+    fades later and lags more (0.62 rad/s at worst, 0.027 mean)."""
 
     def qdd(t: float) -> float:
         return 200.0 if 0.2 <= t < 0.21 else 0.0
@@ -76,9 +77,12 @@ def test_joint_filter_fades_onto_a_motion_that_was_not_planned() -> None:
 
     t, v_true, v_fade = _joint_run(qdd, planned, 0.4)
     _, _, v_plain = _joint_run(qdd, planned, 0.4, joint_innovation_gate=0.0)
+    _, _, v_late = _joint_run(qdd, planned, 0.4, joint_innovation_gate=9.0)
     window = t > 0.2
     err_fade = np.abs(v_fade[window, 0] - v_true[window, 0])
     err_plain = np.abs(v_plain[window, 0] - v_true[window, 0])
     assert v_true[-1, 0] > 1.9  # the burst gave the joint 2 rad/s
     assert err_fade.max() < 0.6 * err_plain.max(), (err_fade.max(), err_plain.max())
     assert err_fade.mean() < 0.5 * err_plain.mean(), (err_fade.mean(), err_plain.mean())
+    err_late = np.abs(v_late[window, 0] - v_true[window, 0])
+    assert err_fade.max() < err_late.max() and err_fade.mean() < err_late.mean()

@@ -100,7 +100,16 @@ class KinematicInertialEstimator:
         accel_noise_std: the accelerometer's noise std per sample (the sensor's datasheet figure), added
             to ``accel_process_std`` in quadrature, in [m/s^2] (the plant passes ``sensors.accel_noise``).
         joint_accel_std: process noise of the quantised-encoder joint filter, in [rad/s^2].
-        joint_innovation_gate: NIS above which a joint's covariance fades (0: off), dimensionless.
+        joint_innovation_gate: NIS above which a joint's covariance fades (0: off), dimensionless. 4 (9
+            until the twenty-fifth session): with 9 the filter lagged the joints through a push on two feet
+            and a sole rolled onto its heel corner (the floor's rear diagonals, 135 / 225 deg, lost by the
+            foot's tilt at 0.71 of the bound with the realistic set, 0.89 with ideal sensors; 14-bit
+            encoders alone lose 1470-1630 N there); with 4 the realistic set recovers 5 of 6 runs there (0
+            with 9) and the realistic floor map goes min / mean 0.708 / 0.830 -> 0.792 / 0.849 (0.93 of the
+            ideal 0.851). A resting joint's rounding error alone stays under the gate (uniform: NIS <= 3). The
+            process noise raised to 30 rad/s^2 instead recovered all 6 but doubled the push estimate's
+            noise in quiet stance (30 N std on the rock with the realistic set; 20 N is the cp_mpc
+            return's threshold). ``docs/sweeps/2026-12-25-joint-filter``.
 
     """
 
@@ -122,7 +131,7 @@ class KinematicInertialEstimator:
         slip_velocity_std: float = 1.0,
         encoder_resolution_rad: float = 0.0,
         joint_accel_std: float = 3.0,
-        joint_innovation_gate: float = 9.0,
+        joint_innovation_gate: float = 4.0,
     ) -> None:
         model = scene.model
         self.model = model
