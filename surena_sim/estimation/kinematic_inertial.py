@@ -106,9 +106,10 @@ class KinematicInertialEstimator:
             foot's tilt at 0.71 of the bound with the realistic set, 0.89 with ideal sensors; 14-bit
             encoders alone lose 1470-1630 N there); with 4 the realistic set recovers 5 of 6 runs there (0
             with 9) and the realistic floor map goes min / mean 0.708 / 0.830 -> 0.792 / 0.849 (0.93 of the
-            ideal 0.851). A resting joint's rounding error alone stays under the gate (uniform: NIS <= 3). The
-            process noise raised to 30 rad/s^2 instead recovered all 6 but doubled the push estimate's
-            noise in quiet stance (30 N std on the rock with the realistic set; 20 N is the cp_mpc
+            ideal 0.851), the realistic rock map 0.599 / 0.968 -> 0.721 / 0.988 (0.89 of the ideal 0.812). A
+            resting joint's rounding error alone stays under the gate (uniform: NIS <= 3). The process noise
+            raised to 30 rad/s^2 instead recovered all 6 but raised the push estimate's noise in quiet stance
+            on the rock with the realistic set from 11-12 N to 29-31 N std per axis (20 N is the cp_mpc
             return's threshold). ``docs/sweeps/2026-12-25-joint-filter``.
 
     """
