@@ -277,7 +277,6 @@ def test_the_inset_on_two_feet_is_support_margin_double():
     holds the same object (its identity kept)."""
     both = SupportPolygon.rectangle(np.array([0.0, 0.0]), 0.25, 0.35)
     sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
-    assert CpMpcController({}, ROBOT).params.support_margin_double is None  # off by default: one inset
     ctl = CpMpcController({"support_margin_double": 0.03}, ROBOT)
     inset = ctl.usable_support
     assert ctl.params.support_margin == 0.01
@@ -294,6 +293,7 @@ def test_the_inset_on_two_feet_is_support_margin_double():
     lo, hi = ctl.usable_support(sole).bounds()
     np.testing.assert_allclose([*lo, *hi], [-0.115, -0.165, 0.115, -0.035], atol=1e-12)
     same = CpMpcController({}, ROBOT)
+    assert same.params.support_margin_double is None  # off by default: one inset
     same.reset(on_both)
     lo, hi = same.usable_support(both).bounds()
     np.testing.assert_allclose([*lo, *hi], [-0.115, -0.165, 0.115, 0.165], atol=1e-12)
