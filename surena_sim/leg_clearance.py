@@ -40,6 +40,10 @@ import numpy as np
 import pinocchio as pin
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+try:  # the ufunc np.clip calls for two bounds, without its Python wrappers (a third of this module's cost)
+    from numpy._core.umath import clip as _clip
+except ImportError:  # pragma: no cover - another numpy layout
+    _clip = np.clip
 
 HIP_LINKS = 2
 """How many of a leg's first bodies (the hip links) move with the pelvis: ``leg_capsules``' ``skip_depth``."""
@@ -161,12 +165,12 @@ def closest_points(
     b = np.einsum("ij,ij->i", d1, d2)
     eps = 1e-12
     denom = a * e - b * b
-    s = np.where(denom > eps, np.clip((b * f - c * e) / np.maximum(denom, eps), 0.0, 1.0), 0.0)
+    s = np.where(denom > eps, _clip((b * f - c * e) / np.maximum(denom, eps), 0.0, 1.0), 0.0)
     s = np.where(a > eps, s, 0.0)
     t = np.where(e > eps, (b * s + f) / np.maximum(e, eps), 0.0)
     # t outside [0, 1]: clamp it and recompute s
-    t_clamped = np.clip(t, 0.0, 1.0)
-    s_again = np.where(a > eps, np.clip((t_clamped * b - c) / np.maximum(a, eps), 0.0, 1.0), 0.0)
+    t_clamped = _clip(t, 0.0, 1.0)
+    s_again = np.where(a > eps, _clip((t_clamped * b - c) / np.maximum(a, eps), 0.0, 1.0), 0.0)
     s = np.where((t < 0.0) | (t > 1.0), s_again, s)
     t = t_clamped
     return a0 + d1 * s[:, None], b0 + d2 * t[:, None]
@@ -269,6 +273,28 @@ class LegClearance:
                     depths[stance][jj] >= int(stance_min_depth)
                 )
                 self._pairs[swing] = (ii[keep], jj[keep])
+        # per lifted side: both legs' distinct frames, each capsule end's frame among them, the ends in their
+        # bodies, and where each pair's four ends are in that stack (see _pair_ends); the pairs' radii
+        self._layout = {}
+        self._pair_radii = {}
+        for swing, (ii, jj) in self._pairs.items():
+            stance = "left" if swing == "right" else "right"
+            fa, ia_ = self._frames[swing]
+            fb, ib_ = self._frames[stance]
+            na, nb = len(ia_), len(ib_)
+            cap_frame = np.concatenate([ia_, len(fa) + ib_])
+            p0 = np.concatenate([self._caps[swing][1], self._caps[stance][1]])
+            p1 = np.concatenate([self._caps[swing][2], self._caps[stance][2]])
+            self._layout[swing] = (
+                [*fa, *fb],
+                np.concatenate([cap_frame, cap_frame]),
+                np.concatenate([p0, p1]),
+                ii,
+                na + nb + ii,
+                na + jj,
+                2 * na + nb + jj,
+            )
+            self._pair_radii[swing] = (self._caps[swing][3][ii], self._caps[stance][3][jj])
         self._mj = geom_model
         if geom_model is not None:
             if any(np.any(g < 0) for g in self._geoms.values()):
@@ -283,26 +309,25 @@ class LegClearance:
             self._fromto = np.zeros(6)
         self.last_min_distance_m = np.inf
 
-    def _world(
-        self, data: pin.Data, side: str, placed: dict[int, tuple[np.ndarray, np.ndarray]] | None = None
+    def _pair_ends(
+        self, data: pin.Data, swing_side: str, placed: dict[int, tuple[np.ndarray, np.ndarray]]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Return the side's capsule ends in the world and add its frames' placements to ``placed``.
+        """Return the segment ends of every (lifted, stance) capsule pair in the world, each ``(K, 3)``.
 
-        ``placed`` maps a frame id to ``(rotation, translation)`` as Pinocchio gives them (its arrays).
+        Each end is its body's placement applied to it (``R p + t``, one ``einsum("nij,nj->ni")`` row per end:
+        a row does not depend on the rows beside it, so these are the bits of one leg's ends at a time), in
+        one pass over both legs' frames. Adds the frames' placements to ``placed``: frame id ->
+        ``(rotation, translation)`` as Pinocchio gives them (its arrays).
         """
-        ids, p0, p1, radius = self._caps[side]
-        unique, index = self._frames[side]
-        placements = [data.oMf[i] for i in unique]
+        frames, cap_frame, ends, a0, a1, b0, b1 = self._layout[swing_side]
+        placements = [data.oMf[i] for i in frames]
         rotations = [m.rotation for m in placements]
         translations = [m.translation for m in placements]
-        # each frame's placement as Pinocchio gives it, for the geoms' placement and the rows' lever arms
-        if placed is not None:
-            placed.update(zip(unique, zip(rotations, translations, strict=True), strict=True))
-        rot = np.array(rotations)[index]  # (n, 3, 3)
-        pos = np.array(translations)[index]
-        w0 = pos + np.einsum("nij,nj->ni", rot, p0)
-        w1 = pos + np.einsum("nij,nj->ni", rot, p1)
-        return ids, w0, w1, radius
+        placed.update(zip(frames, zip(rotations, translations, strict=True), strict=True))
+        world = np.array(translations)[cap_frame] + np.einsum(
+            "nij,nj->ni", np.array(rotations)[cap_frame], ends
+        )
+        return world[a0], world[a1], world[b0], world[b1]
 
     def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
         """Return the ``rows`` closest (lifted, stance) pairs within ``activation_m``, closest first.
@@ -314,13 +339,13 @@ class LegClearance:
         """
         stance_side = "left" if swing_side == "right" else "right"
         placed: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> (rotation, translation)
-        ia, a0, a1, ra = self._world(data, swing_side, placed)
-        ib, b0, b1, rb = self._world(data, stance_side, placed)
+        ia, ib = self._caps[swing_side][0], self._caps[stance_side][0]
         ii, jj = self._pairs[swing_side]
-        pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
+        pa, pb = closest_points(*self._pair_ends(data, swing_side, placed))
         gap = pa - pb
         centre = np.linalg.norm(gap, axis=1)
-        dist = centre - ra[ii] - rb[jj]
+        ra, rb = self._pair_radii[swing_side]
+        dist = centre - ra - rb
         # per chosen pair: (lifted frame, stance frame, lifted point, stance point, unit normal, distance)
         if self._mj is None:
             self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
@@ -329,12 +354,21 @@ class LegClearance:
                 if dist[p] > self.activation_m:
                     break
                 n = gap[p] / max(float(centre[p]), 1e-9)
-                chosen.append((ia[int(ii[p])], ib[int(jj[p])], pa[p], pb[p], n, float(dist[p])))
+                chosen.append(
+                    (
+                        ia[int(ii[p])],
+                        ib[int(jj[p])],
+                        pa[p].tolist(),
+                        pb[p].tolist(),
+                        n.tolist(),
+                        float(dist[p]),
+                    )
+                )
         else:
             chosen = self._exact_pairs(placed, swing_side, stance_side, dist, gap, centre)
         if not chosen:
             return []
-        model, nv = self.model, self.model.nv
+        model = self.model
         # the two ends of each chosen pair (2 i: the lifted capsule's point, 2 i + 1: the stance one's); each
         # frame's Jacobian, drift and origin fetched once (a frame carries several capsules and pairs)
         frame_of = []
@@ -345,32 +379,35 @@ class LegClearance:
         jac_u = np.array([pin.getFrameJacobian(model, data, f, _LWA) for f in unique])  # (u, 6, nv)
         acc_u = np.array([pin.getFrameClassicalAcceleration(model, data, f, _LWA).vector for f in unique])
         w_u = np.matmul(jac_u[:, 3:], v).tolist()  # each frame's angular velocity, the bits of J[3:] @ v
-        origin_u = [placed[f][1] for f in unique]
+        origin_u = [placed[f][1].tolist() for f in unique]
         # c = [n, r x n] per end: n . (point velocity) = c . (J v), n . (point acceleration at qdd = 0)
         # = c . [a; alpha] + n . (w x (w x r)), with w x (w x r) = w (w . r) - r |w|^2
         c = np.empty((len(frame_of), 6))
         geometry = []
         for i, (_, _, point_a, point_b, normal, _) in enumerate(chosen):
-            n0, n1, n2 = normal.tolist()
-            for e, point in ((2 * i, point_a), (2 * i + 1, point_b)):
-                r0, r1, r2 = (point - origin_u[which[e]]).tolist()
+            n0, n1, n2 = normal
+            for e, (px, py, pz) in ((2 * i, point_a), (2 * i + 1, point_b)):
+                ox, oy, oz = origin_u[which[e]]
+                r0, r1, r2 = px - ox, py - oy, pz - oz
                 c[e] = (n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0)
                 geometry.append((n0, n1, n2, r0, r1, r2))
         # per end c @ J and c . [a; alpha], stacked (the same BLAS products as one call per end)
         c_jac = np.matmul(c[:, None, :], jac_u[which])[:, 0, :]
         c_acc = np.matmul(c[:, None, :], acc_u[which][:, :, None])[:, 0, 0].tolist()
+        # each row is (0 + c_a J_a) + (-(c_b J_b)): the bits of a zero row with the lifted end's part added
+        # and the stance end's subtracted, for every pair at once
+        rows = (c_jac[0::2] + 0.0) + -c_jac[1::2]
         out = []
         for i, pair in enumerate(chosen):
-            row = np.zeros(nv)
             drift = 0.0
             for e, sign in ((2 * i, 1.0), (2 * i + 1, -1.0)):
                 n0, n1, n2, r0, r1, r2 = geometry[e]
                 w0, w1, w2 = w_u[which[e]]
-                row += sign * c_jac[e]
                 w_n = w0 * n0 + w1 * n1 + w2 * n2
                 w_r = w0 * r0 + w1 * r1 + w2 * r2
                 r_n = r0 * n0 + r1 * n1 + r2 * n2
                 drift += sign * (c_acc[e] + w_n * w_r - r_n * (w0 * w0 + w1 * w1 + w2 * w2))
+            row = rows[i]
             out.append(PairTerms(pair[5], row, float(row @ v), drift))
         return out
 
@@ -382,7 +419,7 @@ class LegClearance:
         bound: np.ndarray,
         gap: np.ndarray,
         centre: np.ndarray,
-    ) -> list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray, float]]:
+    ) -> list[tuple[int, int, tuple[float, ...], tuple[float, ...], tuple[float, ...], float]]:
         """Return the ``rows`` closest geom pairs by MuJoCo's exact distance (see the module docstring).
 
         ``frames``: this tick's frame placements, ``(rotation, translation)`` per frame id, as Pinocchio gives
@@ -395,7 +432,7 @@ class LegClearance:
         geoms_a, geoms_b = self._geoms[swing_side], self._geoms[stance_side]
         md, fromto, placed = self._mj_data, self._fromto, set()
         # per geom pair: its chosen-pair tuple, or None when out of reach
-        found: dict[tuple[int, int], tuple[int, int, np.ndarray, np.ndarray, np.ndarray, float] | None] = {}
+        found: dict[tuple[int, int], tuple[int, int, tuple, tuple, tuple, float] | None] = {}
         best: list[float] = []  # the exact distances found, ascending
         for p in np.argsort(bound).tolist():
             lower = float(bound[p])
@@ -416,14 +453,17 @@ class LegClearance:
             if distance >= self.activation_m:
                 found[(ga, gb)] = None
                 continue
-            point_a, point_b = fromto[:3].copy(), fromto[3:].copy()
-            between = point_a - point_b
-            length = math.sqrt(float(between.dot(between)))  # np.linalg.norm's sqrt(v . v)
+            # on Python floats (the bits of the numpy 3-vector algebra: a 3-element dot is summed in order)
+            ax, ay, az, bx, by, bz = fromto.tolist()
+            dx, dy, dz = ax - bx, ay - by, az - bz
+            length = math.sqrt(dx * dx + dy * dy + dz * dz)  # np.linalg.norm's sqrt(v . v)
+            point_a, point_b = (ax, ay, az), (bx, by, bz)
             # separated: from the stance point to the lifted one; overlapping: the other way
             if length > 1e-9:
-                normal = between / length * (1.0 if distance >= 0.0 else -1.0)
+                sign = 1.0 if distance >= 0.0 else -1.0
+                normal = (dx / length * sign, dy / length * sign, dz / length * sign)
             else:
-                normal = gap[p] / max(float(centre[p]), 1e-9)
+                normal = tuple((gap[p] / max(float(centre[p]), 1e-9)).tolist())
             found[(ga, gb)] = (ids_a[i], ids_b[j], point_a, point_b, normal, distance)
             bisect.insort(best, distance)
         pairs = sorted((f for f in found.values() if f is not None), key=lambda f: f[5])

@@ -94,13 +94,21 @@ def test_corner_memo_gives_the_corners_of_each_state(pushed_plant) -> None:
     assert np.min(np.linalg.norm(fresh[id(truth)] - corner, axis=1)) < 1e-12
 
 
+def _side_ends(lc, data, side):
+    """One leg's capsule ends in the world, that leg alone (what the two legs' stacked pass replaces)."""
+    ids, p0, p1, radius = lc._caps[side]
+    rot = np.array([data.oMf[i].rotation for i in ids])
+    pos = np.array([data.oMf[i].translation for i in ids])
+    return ids, pos + np.einsum("nij,nj->ni", rot, p0), pos + np.einsum("nij,nj->ni", rot, p1), radius
+
+
 def _pairs_one_by_one(lc, data, v, swing_side):
     """The leg-clearance rows computed pair by pair, end by end (the plain loop the batched one replaces)."""
     from surena_sim.leg_clearance import _LWA, closest_points
 
     stance_side = "left" if swing_side == "right" else "right"
-    ia, a0, a1, ra = lc._world(data, swing_side)
-    ib, b0, b1, rb_ = lc._world(data, stance_side)
+    ia, a0, a1, ra = _side_ends(lc, data, swing_side)
+    ib, b0, b1, rb_ = _side_ends(lc, data, stance_side)
     ii, jj = lc._pairs[swing_side]
     pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
     gap = pa - pb

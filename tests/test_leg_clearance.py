@@ -82,8 +82,17 @@ def test_capsules_cover_the_leg_geoms(models) -> None:
 def _distance(lc: LegClearance, model, data, q) -> float:
     pin.forwardKinematics(model, data, q)
     pin.updateFramePlacements(model, data)
-    ia, a0, a1, ra = lc._world(data, "left")
-    ib, b0, b1, rb_ = lc._world(data, "right")
+    # each capsule's ends placed by its frame (Pinocchio's own SE3 action, not the module's batched pass)
+    ends = {
+        side: (
+            np.array([data.oMf[i].act(p) for i, p in zip(ids, p0, strict=True)]),
+            np.array([data.oMf[i].act(p) for i, p in zip(ids, p1, strict=True)]),
+            radius,
+        )
+        for side, (ids, p0, p1, radius) in lc._caps.items()
+    }
+    (a0, a1, ra), (b0, b1, rb_) = ends["left"], ends["right"]
+    ia, ib = ra, rb_
     best = np.inf
     for i in range(len(ia)):
         for j in range(len(ib)):
