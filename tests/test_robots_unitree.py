@@ -95,12 +95,13 @@ def test_run_with_a_g1_path_from_the_cli(tmp_path, capsys):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["unitree_g1", "unitree_h1"])
-def test_quiet_stance_on_the_floor_10s(tmp_path, name):
+def test_quiet_stance_on_the_floor_10s(name):
     """Ten seconds standing: recovered, the CP within 5 mm, the torso within 0.05 rad, the feet still (1 mm).
 
     (A 2.5 s run checked the same figures before; the 10 s run holds them with margin: G1 / H1 final CP error
     0.5 / 0.2 um, torso tilt 0.1 / 0.3 mrad, slip 0.04 / 0.3 um.)"""
-    result = run("quiet-stance", overrides=[f"robot.name={name}", "duration=10"], out_dir=tmp_path)
+    # the summary is what is checked (test_run_with_a_g1_path_from_the_cli writes a foreign robot's files)
+    result = run("quiet-stance", overrides=[f"robot.name={name}", "duration=10"], write_outputs=False)
     s = result.summary
     assert result.recovered, s["failure"]
     assert s["final_cp_error_m"] < 0.005 and s["max_torso_tilt_rad"] < 0.05 and s["foot_slip_m"] < 1e-3
@@ -117,8 +118,8 @@ def test_paper_push_scaled_to_the_g1_mass():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["paper-rock", "paper-lumber"])
-def test_g1_paper_one_foot_push_scaled_to_its_mass(tmp_path, scenario):
-    result = run(scenario, overrides=["robot.name=unitree_g1", "robot.scale_push=true"], out_dir=tmp_path)
+def test_g1_paper_one_foot_push_scaled_to_its_mass(scenario):
+    result = run(scenario, overrides=["robot.name=unitree_g1", "robot.scale_push=true"], write_outputs=False)
     s = result.summary
     assert result.recovered, s["failure"]
     # the stance foot stays put on the rock's point / the beam's strip (no spin, no roll-off)

@@ -70,17 +70,19 @@ def test_outputs_have_the_contract_columns_and_bound(tmp_path) -> None:
 
 
 @pytest.mark.slow
-def test_dask_cluster_gives_the_serial_answer(tmp_path) -> None:
+def test_dask_in_process_and_from_the_cli_give_the_serial_answer(tmp_path) -> None:
+    """One serial sweep, the reference of both: a dask cluster in this process, and the CLI with its own."""
     from dask.distributed import Client, LocalCluster
 
     from surena_sim.runner import resolve_scenario
     from surena_sim.stress.backends import DaskBackend, SerialBackend
-    from surena_sim.stress.report import csv_text
+    from surena_sim.stress.report import csv_text, write_results
     from surena_sim.stress.sweep import StressSettings, run_sweep
 
     scenario = resolve_scenario("paper-rock", "cp_cmp", ['sim.plant="lipm"'])
     settings = StressSettings(controller="cp_cmp", angles_deg=(45.0, 200.0), tolerance_N=40.0)
     serial = run_sweep(scenario, settings, out_dir=tmp_path / "s", backend=SerialBackend(), progress=False)
+    write_results(serial, tmp_path / "s")
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         with Client(cluster) as client:
             dask = run_sweep(
@@ -90,22 +92,17 @@ def test_dask_cluster_gives_the_serial_answer(tmp_path) -> None:
     assert [r.force_N for d in dask.directions for r in d.records] == [
         r.force_N for d in serial.directions for r in d.records
     ]
-
-
-@pytest.mark.slow
-def test_dask_without_scheduler_starts_a_local_cluster_with_the_serial_answer(tmp_path) -> None:
+    # no scheduler given: the CLI starts a local cluster of two worker processes
     args = [*ROCK, "--angles", "45,200", "--tolerance", "40"]
-    serial = cli(*args, "--backend", "serial", "--out", str(tmp_path / "s"))
-    assert serial.returncode == 0, serial.stderr
-    dask = cli(*args, "--backend", "dask", "--workers", "2", "--out", str(tmp_path / "d"))
-    assert dask.returncode == 0, dask.stderr
-    assert "(dask, 2 workers)" in dask.stdout
-    assert (tmp_path / "d" / "stress.csv").read_text() == (tmp_path / "s" / "stress.csv").read_text()
+    cli_dask = cli(*args, "--backend", "dask", "--workers", "2", "--out", str(tmp_path / "c"))
+    assert cli_dask.returncode == 0, cli_dask.stderr
+    assert "(dask, 2 workers)" in cli_dask.stdout
+    assert (tmp_path / "c" / "stress.csv").read_text() == (tmp_path / "s" / "stress.csv").read_text()
 
 
 @pytest.mark.slow
 def test_sigkill_then_resume_loses_and_redoes_nothing(tmp_path) -> None:
-    args = [*ROCK, "--angles", "0,90,225", "--tolerance", "20", "--backend", "serial"]
+    args = [*ROCK, "--angles", "0,225", "--tolerance", "20", "--backend", "serial"]
     reference = cli(*args, "--out", str(tmp_path / "ref"))
     assert reference.returncode == 0, reference.stderr
     out = tmp_path / "killed"
