@@ -149,3 +149,21 @@ class StateEstimate:
     push_force_true_in_world: np.ndarray | None = None
     external_force_in_world: np.ndarray | None = None
     model_mass_kg: float | None = None
+
+    def replaced(self, **changes: object) -> StateEstimate:
+        """Return a copy with ``changes`` (``dataclasses.replace`` without re-running ``__init__``).
+
+        The fields are plain values set once (no ``__post_init__``), so copying them is what ``replace``
+        does; the per-tick path replaces two estimates each tick. An unknown field is a ``TypeError``.
+        """
+        unknown = changes.keys() - _ESTIMATE_FIELDS
+        if unknown:
+            raise TypeError(f"StateEstimate has no field(s) {sorted(unknown)}")
+        new = object.__new__(StateEstimate)
+        fields_of_new = new.__dict__
+        fields_of_new.update(self.__dict__)
+        fields_of_new.update(changes)
+        return new
+
+
+_ESTIMATE_FIELDS = frozenset(StateEstimate.__dataclass_fields__)

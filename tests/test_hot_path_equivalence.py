@@ -12,7 +12,7 @@ import pytest
 
 from surena_sim import robot as rb
 from surena_sim.controller import build_controller
-from surena_sim.estimation import kinematic_inertial as ki
+from surena_sim.estimation import linalg
 from surena_sim.estimation.adaptation import ModelAdaptation
 from surena_sim.plants import robot_params_for
 from surena_sim.plants.mujoco import MujocoPlant
@@ -39,16 +39,26 @@ def pushed_plant(request):
     return plant
 
 
-def test_kalman_gain_solve_is_numpy_solve() -> None:
+@pytest.mark.parametrize(("m", "n"), [(6, 6), (2, 3), (1, 3)])
+def test_kalman_gain_solve_is_numpy_solve(m, n) -> None:
+    """The filters' gains (the base's 6 x 6, the centroidal 2 x 3 and 1 x 3) are np.linalg.solve's bits."""
     rng = np.random.default_rng(2)
     for _ in range(20):
-        a = rng.normal(size=(6, 6))
-        a = a @ a.T + 6 * np.eye(6)
-        b = rng.normal(size=(6, 6))
-        np.testing.assert_array_equal(ki._solve(a, b), np.linalg.solve(a, b))
+        a = rng.normal(size=(m, m))
+        a = a @ a.T + m * np.eye(m)
+        b = rng.normal(size=(m, n))
+        np.testing.assert_array_equal(linalg.solve(a, b), np.linalg.solve(a, b))
     with pytest.raises(np.linalg.LinAlgError):
         with np.errstate(invalid="ignore", divide="ignore"):
-            ki._solve(np.zeros((6, 6)), np.eye(6))
+            linalg.solve(np.zeros((m, m)), np.eye(m))
+
+
+def test_broadcast_product_is_np_outer() -> None:
+    """The centroidal filter's ``a[:, None] * b`` (np.outer without its wrapper) gives np.outer's bits."""
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        a, b = rng.normal(size=3) * 10.0 ** rng.integers(-6, 6), rng.normal(size=3)
+        np.testing.assert_array_equal(a[:, None] * b, np.outer(a, b))
 
 
 def test_adaptation_in_place_equals_new_inertias() -> None:
@@ -160,3 +170,22 @@ def test_batched_leg_clearance_rows_are_the_pair_by_pair_bits() -> None:
             np.testing.assert_array_equal(pair.row, row)
             compared += 1
     assert compared > 25  # most postures have pairs within reach
+
+
+def test_estimate_replaced_is_dataclasses_replace(pushed_plant) -> None:
+    """The per-tick copy with changes keeps every other field (the same objects) as dataclasses.replace."""
+    import dataclasses
+
+    est = pushed_plant.true_state
+    force = np.array([1.0, -2.0, 3.0])
+    fast, plain = (
+        est.replaced(external_force_in_world=force),
+        dataclasses.replace(est, external_force_in_world=force),
+    )
+    assert type(fast) is type(plain) and fast is not est
+    for f in dataclasses.fields(est):
+        assert getattr(fast, f.name) is getattr(plain, f.name), f.name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.time_s = 0.0
+    with pytest.raises(TypeError, match="no field"):
+        est.replaced(not_a_field=1.0)

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from surena_sim.estimation.linalg import solve
 from surena_sim.state import StateEstimate
 
 
@@ -196,25 +197,25 @@ class CentroidalEstimator:
         self._matrices(dt)
         # linear: predict with the F/T acceleration, measure the kinematic CoM (and velocity)
         accel = np.asarray(ground_reaction_force, dtype=float) / mass_kg + self.gravity_in_world
-        X = self._A @ self._X + np.outer(self._Bu, accel)
+        X = self._A @ self._X + self._Bu[:, None] * accel  # np.outer's product
         P = self._A @ self._P @ self._A.T + self._Q
         H = self._H
         if self._use_velocity:
-            Z = np.stack([np.asarray(com, dtype=float), np.asarray(com_velocity, dtype=float)])
+            Z = np.array([np.asarray(com, dtype=float), np.asarray(com_velocity, dtype=float)])
         else:
             Z = np.asarray(com, dtype=float)[None, :]
         S = H @ P @ H.T + self._R
-        K = np.linalg.solve(S, H @ P).T  # P H^T S^-1 (S, P symmetric)
+        K = solve(S, H @ P).T  # P H^T S^-1 (S, P symmetric)
         self._X = X + K @ (Z - H @ X)
         P = P - K @ H @ P
         self._P = 0.5 * (P + P.T)
         # angular: predict with the F/T moment, measure the kinematic momentum
-        Y = self._Ah @ self._Y + np.outer(self._Bh, np.asarray(moment_about_com, dtype=float))
+        Y = self._Ah @ self._Y + self._Bh[:, None] * np.asarray(moment_about_com, dtype=float)
         Ph = self._Ah @ self._Ph @ self._Ah.T + self._Qh
         s = Ph[0, 0] + self.noise.momentum_std**2
         k = Ph[:, 0] / s
-        self._Y = Y + np.outer(k, np.asarray(momentum, dtype=float) - Y[0])
-        Ph = Ph - np.outer(k, Ph[0])
+        self._Y = Y + k[:, None] * (np.asarray(momentum, dtype=float) - Y[0])
+        Ph = Ph - k[:, None] * Ph[0]
         self._Ph = 0.5 * (Ph + Ph.T)
         return self.state(mass_kg)
 
@@ -246,8 +247,7 @@ class CentroidalEstimator:
         )
         com, vel = st.com_in_world, st.com_velocity_in_world
         omega = float(estimate.omega_radps)
-        return dataclasses.replace(
-            estimate,
+        return estimate.replaced(
             com_in_world=com,
             com_velocity_in_world=vel,
             linear_momentum_in_world=mass_kg * vel,

@@ -48,31 +48,18 @@ import math
 
 import mujoco
 import numpy as np
-from numpy.linalg import _umath_linalg
 
 from surena_sim import robot as rb
+from surena_sim.estimation.linalg import solve as _solve
 from surena_sim.estimation.sensors import SensorReadings
 from surena_sim.scene import Scene
 from surena_sim.terrains import get_terrain
-
-_lapack_solve = _umath_linalg.solve  # the gufunc behind ``np.linalg.solve`` (matrix right-hand side)
 
 TILT_TRUST_RAD = 0.05  # a sole tilted this far from level has its kinematic measurement variance doubled
 
 _E_Z = np.array([0.0, 0.0, 1.0])
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
-
-
-def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``np.linalg.solve(a, b)`` for float64 matrices, the same LAPACK call without its per-call set-up.
-
-    A non-finite result (a singular ``a``) is redone by ``np.linalg.solve``, which raises as before.
-    """
-    x = _lapack_solve(a, b, signature="dd->d")
-    if not np.isfinite(x).all():
-        return np.linalg.solve(a, b)
-    return x
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

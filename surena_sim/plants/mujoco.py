@@ -618,7 +618,7 @@ class MujocoPlant:
                 self.estimator.mass_kg,
             )
             if force is not None:
-                estimate = dataclasses.replace(estimate, external_force_in_world=force)
+                estimate = estimate.replaced(external_force_in_world=force)
         if self.centroidal is not None:
             estimate = self.centroidal.fuse(estimate, self.estimator.mass_kg)
         if self.truth_estimator is None:
