@@ -40,7 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-try:  # the ufunc np.clip calls for two bounds, without its Python wrappers (a third of this module's cost)
+try:  # the ufunc np.clip calls for two bounds, without its Python wrappers (about 4 us a call)
     from numpy._core.umath import clip as _clip
 except ImportError:  # pragma: no cover - another numpy layout
     _clip = np.clip
@@ -194,6 +194,25 @@ def distance_lower_bound(
     return min(demand, acc_max) - drift_mps2
 
 
+class _PairLayout(NamedTuple):
+    """Where one lifted side's (lifted, stance) capsule pairs find their ends in both legs' stacked ends."""
+
+    frames: list[int]
+    """Both legs' distinct frames (the lifted leg's first)."""
+    end_frame: np.ndarray
+    """Each stacked end's frame, an index into ``frames``, shape ``(2 n,)`` (first ends, then second)."""
+    ends_in_body: np.ndarray
+    """The stacked ends in their bodies' frames, shape ``(2 n, 3)`` in [m]."""
+    lifted_first: np.ndarray
+    """Per pair, the stack row of the lifted capsule's first end, shape ``(K,)``."""
+    lifted_second: np.ndarray
+    """Per pair, the lifted capsule's second end."""
+    stance_first: np.ndarray
+    """Per pair, the stance capsule's first end."""
+    stance_second: np.ndarray
+    """Per pair, the stance capsule's second end."""
+
+
 class PairTerms(NamedTuple):
     """One capsule pair's distance and its derivatives' terms this tick."""
 
@@ -275,7 +294,7 @@ class LegClearance:
                 self._pairs[swing] = (ii[keep], jj[keep])
         # per lifted side: both legs' distinct frames, each capsule end's frame among them, the ends in their
         # bodies, and where each pair's four ends are in that stack (see _pair_ends); the pairs' radii
-        self._layout = {}
+        self._layout: dict[str, _PairLayout] = {}
         self._pair_radii = {}
         for swing, (ii, jj) in self._pairs.items():
             stance = "left" if swing == "right" else "right"
@@ -285,7 +304,7 @@ class LegClearance:
             cap_frame = np.concatenate([ia_, len(fa) + ib_])
             p0 = np.concatenate([self._caps[swing][1], self._caps[stance][1]])
             p1 = np.concatenate([self._caps[swing][2], self._caps[stance][2]])
-            self._layout[swing] = (
+            self._layout[swing] = _PairLayout(
                 [*fa, *fb],
                 np.concatenate([cap_frame, cap_frame]),
                 np.concatenate([p0, p1]),
@@ -319,15 +338,20 @@ class LegClearance:
         one pass over both legs' frames. Adds the frames' placements to ``placed``: frame id ->
         ``(rotation, translation)`` as Pinocchio gives them (its arrays).
         """
-        frames, cap_frame, ends, a0, a1, b0, b1 = self._layout[swing_side]
-        placements = [data.oMf[i] for i in frames]
+        lay = self._layout[swing_side]
+        placements = [data.oMf[i] for i in lay.frames]
         rotations = [m.rotation for m in placements]
         translations = [m.translation for m in placements]
-        placed.update(zip(frames, zip(rotations, translations, strict=True), strict=True))
-        world = np.array(translations)[cap_frame] + np.einsum(
-            "nij,nj->ni", np.array(rotations)[cap_frame], ends
+        placed.update(zip(lay.frames, zip(rotations, translations, strict=True), strict=True))
+        world = np.array(translations)[lay.end_frame] + np.einsum(
+            "nij,nj->ni", np.array(rotations)[lay.end_frame], lay.ends_in_body
         )
-        return world[a0], world[a1], world[b0], world[b1]
+        return (
+            world[lay.lifted_first],
+            world[lay.lifted_second],
+            world[lay.stance_first],
+            world[lay.stance_second],
+        )
 
     def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
         """Return the ``rows`` closest (lifted, stance) pairs within ``activation_m``, closest first.
