@@ -92,10 +92,9 @@ def _distance(lc: LegClearance, model, data, q) -> float:
         for side, (ids, p0, p1, radius) in lc._caps.items()
     }
     (a0, a1, ra), (b0, b1, rb_) = ends["left"], ends["right"]
-    ia, ib = ra, rb_
     best = np.inf
-    for i in range(len(ia)):
-        for j in range(len(ib)):
+    for i in range(len(ra)):
+        for j in range(len(rb_)):
             pa, pb = closest_points(a0[i : i + 1], a1[i : i + 1], b0[j : j + 1], b1[j : j + 1])
             best = min(best, float(np.linalg.norm(pa - pb)) - ra[i] - rb_[j])
     return best
