@@ -159,7 +159,7 @@ class StateEstimate:
         unknown = changes.keys() - _ESTIMATE_FIELDS
         if unknown:
             raise TypeError(f"StateEstimate has no field(s) {sorted(unknown)}")
-        new = object.__new__(StateEstimate)
+        new = object.__new__(type(self))
         fields_of_new = new.__dict__
         fields_of_new.update(self.__dict__)
         fields_of_new.update(changes)
