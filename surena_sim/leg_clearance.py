@@ -211,6 +211,10 @@ class _PairLayout(NamedTuple):
     """Per pair, the stance capsule's first end."""
     stance_second: np.ndarray
     """Per pair, the stance capsule's second end."""
+    lifted_radius_m: np.ndarray
+    """Per pair, the lifted capsule's radius, shape ``(K,)`` in [m]."""
+    stance_radius_m: np.ndarray
+    """Per pair, the stance capsule's radius, shape ``(K,)`` in [m]."""
 
 
 class PairTerms(NamedTuple):
@@ -293,9 +297,8 @@ class LegClearance:
                 )
                 self._pairs[swing] = (ii[keep], jj[keep])
         # per lifted side: both legs' distinct frames, each capsule end's frame among them, the ends in their
-        # bodies, and where each pair's four ends are in that stack (see _pair_ends); the pairs' radii
+        # bodies, where each pair's four ends are in that stack (see _pair_ends), and the pairs' radii
         self._layout: dict[str, _PairLayout] = {}
-        self._pair_radii = {}
         for swing, (ii, jj) in self._pairs.items():
             stance = "left" if swing == "right" else "right"
             fa, ia_ = self._frames[swing]
@@ -312,8 +315,9 @@ class LegClearance:
                 na + nb + ii,
                 na + jj,
                 2 * na + nb + jj,
+                self._caps[swing][3][ii],
+                self._caps[stance][3][jj],
             )
-            self._pair_radii[swing] = (self._caps[swing][3][ii], self._caps[stance][3][jj])
         self._mj = geom_model
         if geom_model is not None:
             if any(np.any(g < 0) for g in self._geoms.values()):
@@ -368,8 +372,8 @@ class LegClearance:
         pa, pb = closest_points(*self._pair_ends(data, swing_side, placed))
         gap = pa - pb
         centre = np.linalg.norm(gap, axis=1)
-        ra, rb = self._pair_radii[swing_side]
-        dist = centre - ra - rb
+        lay = self._layout[swing_side]
+        dist = centre - lay.lifted_radius_m - lay.stance_radius_m
         # per chosen pair: (lifted frame, stance frame, lifted point, stance point, unit normal, distance)
         if self._mj is None:
             self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
