@@ -10,9 +10,14 @@ side that contain it (:func:`_box_cover`), a sphere as a point, any other shape 
 as a box). Every tick :class:`LegClearance` takes the ``rows`` closest pairs (lifted capsule,
 stance capsule), with ``d`` the distance between the surfaces and ``n`` the unit vector between the closest
 points, and bounds ``d + d' T + d'' T^2 / 2 >= d_min`` with
-``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``;
-pairs farther apart than ``activation_m`` get no bound. The demanded acceleration is capped, so an already
-violated row is a bounded push apart, not an infeasible problem.
+``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``.
+The rows go to the pairs of smallest *reach*, the distance predicted over the horizon at the closing rate,
+``d + T min(d', 0)``: the bound demands the more acceleration the smaller the reach. Pairs whose reach is
+beyond ``activation_m`` get no bound. Ranking and gating by the distance alone let a fast pair in too late: on
+the realistic rock at 202.5 deg (noise seed 2, 411 N) the lifted leg swung back at 11 rad/s and its foot
+entered the 0.1 m range closing at 5.7 m/s, 17 ms from the stance shank; the capped rows could not stop it
+(a 15 mm overlap, 3.5 kN). The demanded acceleration is capped, so an already violated row is a bounded push
+apart, not an infeasible problem.
 
 **Exact geometry.** Given the MuJoCo model (``geom_model``), the capsules only pick the candidates: they
 contain their geoms, so a capsule pair's distance is a lower bound of its two geoms' distance. The geom pairs
@@ -215,6 +220,10 @@ class _PairLayout(NamedTuple):
     """Per pair, the lifted capsule's radius, shape ``(K,)`` in [m]."""
     stance_radius_m: np.ndarray
     """Per pair, the stance capsule's radius, shape ``(K,)`` in [m]."""
+    lifted_frame: np.ndarray
+    """Per pair, the lifted capsule's frame, an index into ``frames``, shape ``(K,)``."""
+    stance_frame: np.ndarray
+    """Per pair, the stance capsule's frame, an index into ``frames``, shape ``(K,)``."""
 
 
 class PairTerms(NamedTuple):
@@ -238,7 +247,7 @@ class LegClearance:
         capsules: per side (``"left"``, ``"right"``) the leg's capsules.
         rows: how many closest pairs get a row each tick.
         min_distance_m: the surfaces are kept this far apart, in [m].
-        activation_m: pairs farther apart than this get no bound, in [m].
+        activation_m: pairs whose reach (``d + T min(d', 0)``) is beyond this get no bound, in [m].
         horizon_s: the rows' horizon ``T``, in [s].
         acc_max: largest separating acceleration a row may demand, in [m/s^2].
         geom_model: the MuJoCo model the capsules were taken from: with it the distances are the geoms'
@@ -317,6 +326,8 @@ class LegClearance:
                 2 * na + nb + jj,
                 self._caps[swing][3][ii],
                 self._caps[stance][3][jj],
+                cap_frame[ii],
+                cap_frame[na + jj],
             )
         self._mj = geom_model
         if geom_model is not None:
@@ -357,10 +368,37 @@ class LegClearance:
             world[lay.stance_second],
         )
 
-    def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
-        """Return the ``rows`` closest (lifted, stance) pairs within ``activation_m``, closest first.
+    def _closing_rates(
+        self,
+        data: pin.Data,
+        swing_side: str,
+        placed: dict[int, tuple[np.ndarray, np.ndarray]],
+        point_a: np.ndarray,
+        point_b: np.ndarray,
+        normal: np.ndarray,
+    ) -> np.ndarray:
+        """Return every capsule pair's distance rate ``n . (v_a - v_b)``, shape ``(K,)`` in [m/s].
 
-        The pairs are the capsules', or with ``geom_model`` the geoms' (exact geometry).
+        ``point_a`` / ``point_b``: the pairs' closest points on the lifted / stance segments, ``(K, 3)`` in
+        the world; ``normal``: the unit vectors between them, ``(K, 3)``. A point's velocity is its frame's
+        (Pinocchio's ``data.v`` of this tick, world-aligned) at that point: ``v + w x (p - origin)``.
+        """
+        lay = self._layout[swing_side]
+        # each frame's (linear, angular) velocity, world-aligned, shape (F, 6)
+        twist = np.array([pin.getFrameVelocity(self.model, data, f, _LWA).vector for f in lay.frames])
+        origin = np.array([placed[f][1] for f in lay.frames])  # (F, 3)
+        fa, fb = lay.lifted_frame, lay.stance_frame
+        vel_a = twist[fa, :3] + np.cross(twist[fa, 3:], point_a - origin[fa])
+        vel_b = twist[fb, :3] + np.cross(twist[fb, 3:], point_b - origin[fb])
+        return np.einsum("ki,ki->k", normal, vel_a - vel_b)
+
+    def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
+        """Return the ``rows`` (lifted, stance) pairs of smallest reach, those within ``activation_m``.
+
+        A pair's reach is its distance predicted over the horizon at its closing rate, ``d + T min(d', 0)``
+        (the rows' bound demands the more acceleration the smaller it is); pairs moving apart reach their
+        distance. The pairs are the capsules', or with ``geom_model`` the geoms' (exact geometry), their reach
+        taken with the capsule pair's rate.
 
         ``data`` holds the kinematics, Jacobians and zero-acceleration drift of this tick (after
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
@@ -374,12 +412,15 @@ class LegClearance:
         centre = np.linalg.norm(gap, axis=1)
         lay = self._layout[swing_side]
         dist = centre - lay.lifted_radius_m - lay.stance_radius_m
+        rate = self._closing_rates(data, swing_side, placed, pa, pb, gap / np.maximum(centre, 1e-9)[:, None])
+        closing = self.horizon_s * np.minimum(rate, 0.0)  # how much nearer each pair comes over the horizon
         # per chosen pair: (lifted frame, stance frame, lifted point, stance point, unit normal, distance)
         if self._mj is None:
             self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
+            reach = dist + closing
             chosen = []
-            for p in np.argsort(dist)[: self.rows].tolist():
-                if dist[p] > self.activation_m:
+            for p in np.argsort(reach)[: self.rows].tolist():
+                if reach[p] > self.activation_m:
                     break
                 n = gap[p] / max(float(centre[p]), 1e-9)
                 chosen.append(
@@ -393,7 +434,7 @@ class LegClearance:
                     )
                 )
         else:
-            chosen = self._exact_pairs(placed, swing_side, stance_side, dist, gap, centre)
+            chosen = self._exact_pairs(placed, swing_side, stance_side, dist, closing, gap, centre)
         if not chosen:
             return []
         model = self.model
@@ -445,15 +486,18 @@ class LegClearance:
         swing_side: str,
         stance_side: str,
         bound: np.ndarray,
+        closing: np.ndarray,
         gap: np.ndarray,
         centre: np.ndarray,
     ) -> list[tuple[int, int, tuple[float, ...], tuple[float, ...], tuple[float, ...], float]]:
-        """Return the ``rows`` closest geom pairs by MuJoCo's exact distance (see the module docstring).
+        """Return the ``rows`` geom pairs of smallest reach by MuJoCo's exact distance (module docstring).
 
         ``frames``: this tick's frame placements, ``(rotation, translation)`` per frame id, as Pinocchio gives
         them (its own arrays: a C-ordered copy would round a product differently); ``bound``: every capsule
-        pair's distance (a lower bound of its geoms'), ``gap`` / ``centre`` the vector / distance between
-        the capsule pair's segments (the normal where the geoms' closest points coincide).
+        pair's distance (a lower bound of its geoms'); ``closing``: per capsule pair ``T min(d', 0)``, in [m]
+        (a geom pair's reach is its exact distance plus its capsule pair's ``closing``, so ``bound +
+        closing`` bounds it); ``gap`` / ``centre`` the vector / distance between the capsule pair's segments
+        (the normal where the geoms' closest points coincide).
         """
         ii, jj = self._pairs[swing_side]
         ids_a, ids_b = self._caps[swing_side][0], self._caps[stance_side][0]
@@ -461,9 +505,12 @@ class LegClearance:
         md, fromto, placed = self._mj_data, self._fromto, set()
         # per geom pair: its chosen-pair tuple, or None when out of reach
         found: dict[tuple[int, int], tuple[int, int, tuple, tuple, tuple, float] | None] = {}
-        best: list[float] = []  # the exact distances found, ascending
-        for p in np.argsort(bound).tolist():
-            lower = float(bound[p])
+        reach_of: dict[tuple[int, int], float] = {}
+        best: list[float] = []  # the exact pairs' reaches found, ascending
+        reach_bound = bound + closing
+        nearest = np.inf
+        for p in np.argsort(reach_bound).tolist():
+            lower = float(reach_bound[p])
             if lower > self.activation_m or (len(best) >= self.rows and lower >= best[self.rows - 1]):
                 break
             i, j = int(ii[p]), int(jj[p])
@@ -477,10 +524,12 @@ class LegClearance:
                     md.geom_xpos[g] = body_translation + body_rotation @ pos
                     md.geom_xmat[g] = (body_rotation @ rot).ravel()
                     placed.add(g)
-            distance = float(mujoco.mj_geomDistance(self._mj, md, ga, gb, self.activation_m, fromto))
-            if distance >= self.activation_m:
+            reach_max = self.activation_m - float(closing[p])  # farther than this, its reach is out of range
+            distance = float(mujoco.mj_geomDistance(self._mj, md, ga, gb, reach_max, fromto))
+            if distance >= reach_max:
                 found[(ga, gb)] = None
                 continue
+            nearest = min(nearest, distance)
             # on Python floats (the bits of the numpy 3-vector algebra: a 3-element dot is summed in order)
             ax, ay, az, bx, by, bz = fromto.tolist()
             dx, dy, dz = ax - bx, ay - by, az - bz
@@ -493,15 +542,16 @@ class LegClearance:
             else:
                 normal = tuple((gap[p] / max(float(centre[p]), 1e-9)).tolist())
             found[(ga, gb)] = (ids_a[i], ids_b[j], point_a, point_b, normal, distance)
-            bisect.insort(best, distance)
-        pairs = sorted((f for f in found.values() if f is not None), key=lambda f: f[5])
-        self.last_min_distance_m = pairs[0][5] if pairs else (float(bound.min()) if len(bound) else np.inf)
-        return pairs[: self.rows]
+            reach_of[(ga, gb)] = distance + float(closing[p])
+            bisect.insort(best, reach_of[(ga, gb)])
+        pairs = sorted((k for k, f in found.items() if f is not None), key=reach_of.__getitem__)
+        self.last_min_distance_m = nearest if pairs else (float(bound.min()) if len(bound) else np.inf)
+        return [found[k] for k in pairs[: self.rows]]
 
     def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
         """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.
 
-        Rows beyond the pairs within ``activation_m`` are left free (zero row, ``-inf`` bound).
+        Rows beyond the pairs whose reach is within ``activation_m`` are left free (zero row, ``-inf`` bound).
         """
         nv = self.model.nv
         C[:, :nv] = 0.0

@@ -144,6 +144,82 @@ def test_row_predicts_the_distance_acceleration(models) -> None:
     assert low[0] == pytest.approx(want)
 
 
+def _pair_distances(lc: LegClearance, model, q, side: str = "left") -> np.ndarray:
+    """Every (lifted, stance) capsule pair's distance at ``q``, in the module's pair order (Pinocchio's SE3
+    action per end, not the module's batched pass)."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    stance = "right" if side == "left" else "left"
+    ends = {}
+    for s_, (ids, p0, p1, radius) in lc._caps.items():
+        a = np.array([data.oMf[i].act(p) for i, p in zip(ids, p0, strict=True)])
+        b = np.array([data.oMf[i].act(p) for i, p in zip(ids, p1, strict=True)])
+        ends[s_] = (a, b, radius)
+    ii, jj = lc._pairs[side]
+    (a0, a1, ra), (b0, b1, rb_) = ends[side], ends[stance]
+    pa, pb = closest_points(a0[ii], a1[ii], b0[jj], b1[jj])
+    return np.linalg.norm(pa - pb, axis=1) - ra[ii] - rb_[jj]
+
+
+def test_closing_rates_are_the_distances_derivatives(models) -> None:
+    """Every capsule pair's rate from the frames' velocities equals the finite difference of its distance
+    along q + v t (Pinocchio's integration), on a folded lifted leg moving fast."""
+    mj, model = models
+    lc = LegClearance(model, _capsules(mj), rows=4, activation_m=0.1, horizon_s=0.1)
+    q = rb.mj_to_pin_q(mj.key("stand").qpos.copy())
+    for name, value in (("left_hip_pitch", -0.8), ("left_knee", 1.2), ("left_hip_roll", 0.15)):
+        q[model.joints[model.getJointId(name)].idx_q] = value
+    rng = np.random.default_rng(13)
+    v = rng.normal(scale=2.0, size=model.nv)  # the base moving too: it cancels between the legs' points
+    data = model.createData()
+    pin.computeAllTerms(model, data, q, v)
+    pin.updateFramePlacements(model, data)
+    placed: dict = {}
+    pa, pb = closest_points(*lc._pair_ends(data, "left", placed))
+    gap = pa - pb
+    normal = gap / np.linalg.norm(gap, axis=1)[:, None]
+    rates = lc._closing_rates(data, "left", placed, pa, pb, normal)
+    h = 1e-5
+    fd = (
+        _pair_distances(lc, model, pin.integrate(model, q, v * h))
+        - _pair_distances(lc, model, pin.integrate(model, q, -v * h))
+    ) / (2 * h)
+    assert len(rates) == len(fd) > 20
+    assert np.allclose(rates, fd, rtol=1e-4, atol=1e-5)
+    assert np.abs(rates).max() > 0.5  # the motion is fast: the check is not of near-zero numbers
+
+
+def test_rows_go_to_the_pairs_of_smallest_reach(models) -> None:
+    """The rows are ordered by the distance predicted over the horizon, d + T min(d', 0), with d' the rows'
+    own Jacobian rate; a pair closing fast from beyond ``activation_m`` gets a row, the same pair moving apart
+    does not, and at rest the rows are the closest pairs (exact geometry)."""
+    mj, model = models
+    lc = _exact(mj, model, rows=4, activation_m=0.1)
+    q = rb.mj_to_pin_q(mj.key("stand").qpos.copy())
+    roll = model.joints[model.getJointId("left_hip_roll")]
+    q[roll.idx_q] = 0.2  # the lifted leg rolled out: its nearest geoms 7-10 cm from the stance leg
+    data = model.createData()
+    md = mujoco.MjData(mj)
+    md.qpos[:] = rb.pin_to_mj_q(q)
+    mujoco.mj_kinematics(mj, md)
+    lifted, stance = _leg_geoms(mj, "left", HIP_LINKS), _leg_geoms(mj, "right", 0)
+    nearest = sorted(mujoco.mj_geomDistance(mj, md, a, b, 1.0, None) for a in lifted for b in stance)
+    got = {}
+    for rate_rad_s in (0.0, -5.0, 5.0):  # rolling in (closing) and out
+        v = np.zeros(model.nv)
+        v[roll.idx_v] = rate_rad_s
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        got[rate_rad_s] = lc.closest_pairs(data, v, "left")
+    at_rest, closing, opening = got[0.0], got[-5.0], got[5.0]
+    assert [p.distance_m for p in at_rest] == pytest.approx([d for d in nearest if d < 0.1][:4], abs=1e-9)
+    reach = [p.distance_m + 0.1 * min(p.rate_mps, 0.0) for p in closing]
+    assert reach == sorted(reach) and reach[-1] < 0.1
+    assert closing[0].distance_m > 0.1 and closing[0].rate_mps < -2.0  # out of the plain range, let in
+    assert all(p.distance_m < 0.1 and p.rate_mps > 0.0 for p in opening)
+
+
 def test_capsule_distance_tracks_mujoco(models) -> None:
     """On random leg postures the capsule distance and MuJoCo's geom distance (same legs) agree within the
     capsules' approximation of the sole box (a few cm), and both see the same contacts."""
