@@ -181,6 +181,17 @@ def closest_points(
     return a0 + d1 * s[:, None], b0 + d2 * t[:, None]
 
 
+def _normal_dot_cross(normal: np.ndarray, w: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Return ``n . (w x r)`` per row of three ``(K, 3)`` arrays, shape ``(K,)``.
+
+    On columns: ``np.cross`` is several times slower on a hundred rows.
+    """
+    nx, ny, nz = normal.T
+    wx, wy, wz = w.T
+    rx, ry, rz = r.T
+    return nx * (wy * rz - wz * ry) + ny * (wz * rx - wx * rz) + nz * (wx * ry - wy * rx)
+
+
 def distance_lower_bound(
     distance_m: float,
     min_distance_m: float,
@@ -387,10 +398,14 @@ class LegClearance:
         # each frame's (linear, angular) velocity, world-aligned, shape (F, 6)
         twist = np.array([pin.getFrameVelocity(self.model, data, f, _LWA).vector for f in lay.frames])
         origin = np.array([placed[f][1] for f in lay.frames])  # (F, 3)
-        fa, fb = lay.lifted_frame, lay.stance_frame
-        vel_a = twist[fa, :3] + np.cross(twist[fa, 3:], point_a - origin[fa])
-        vel_b = twist[fb, :3] + np.cross(twist[fb, 3:], point_b - origin[fb])
-        return np.einsum("ki,ki->k", normal, vel_a - vel_b)
+        twist_a, twist_b = twist[lay.lifted_frame], twist[lay.stance_frame]
+        r_a, r_b = point_a - origin[lay.lifted_frame], point_b - origin[lay.stance_frame]
+        linear = np.einsum("ki,ki->k", normal, twist_a[:, :3] - twist_b[:, :3])
+        return (
+            linear
+            + _normal_dot_cross(normal, twist_a[:, 3:], r_a)
+            - _normal_dot_cross(normal, twist_b[:, 3:], r_b)
+        )
 
     def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
         """Return the ``rows`` (lifted, stance) pairs of smallest reach, those within ``activation_m``.
