@@ -11,13 +11,15 @@ as a box). Every tick :class:`LegClearance` takes the ``rows`` closest pairs (li
 stance capsule), with ``d`` the distance between the surfaces and ``n`` the unit vector between the closest
 points, and bounds ``d + d' T + d'' T^2 / 2 >= d_min`` with
 ``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``.
-The rows go to the pairs of smallest *reach*, the distance predicted over the horizon at the closing rate,
-``d + T min(d', 0)``: the bound demands the more acceleration the smaller the reach. Pairs whose reach is
-beyond ``activation_m`` get no bound. Ranking and gating by the distance alone let a fast pair in too late: on
+The rows go to the closest pairs whose *reach*, the distance predicted over the horizon at the closing rate,
+``d + T min(d', 0)``, is within ``activation_m``. Gating by the distance alone let a fast pair in too late: on
 the realistic rock at 202.5 deg (noise seed 2, 411 N) the lifted leg swung back at 11 rad/s and its foot
 entered the 0.1 m range closing at 5.7 m/s, 17 ms from the stance shank; the capped rows could not stop it
-(a 15 mm overlap, 3.5 kN). The demanded acceleration is capped, so an already violated row is a bounded push
-apart, not an infeasible problem.
+(a 15 mm overlap, 3.5 kN). Ranking by the reach as well (the rows to the pairs whose bound demands the most)
+was mapped and not adopted: it lost the ideal rock's 202.5 deg to 0.66 of the bound and left a lifted leg
+held on the rows at ``d_min`` with the torso 0.29 rad over (``docs/sweeps/2026-12-25-reach-gate``). The
+demanded acceleration is capped, so an already violated row is a bounded push apart, not an infeasible
+problem.
 
 **Exact geometry.** Given the MuJoCo model (``geom_model``), the capsules only pick the candidates: they
 contain their geoms, so a capsule pair's distance is a lower bound of its two geoms' distance. The geom pairs
@@ -408,12 +410,11 @@ class LegClearance:
         )
 
     def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
-        """Return the ``rows`` (lifted, stance) pairs of smallest reach, those within ``activation_m``.
+        """Return the ``rows`` closest (lifted, stance) pairs whose reach is within ``activation_m``.
 
-        A pair's reach is its distance predicted over the horizon at its closing rate, ``d + T min(d', 0)``
-        (the rows' bound demands the more acceleration the smaller it is); pairs moving apart reach their
-        distance. The pairs are the capsules', or with ``geom_model`` the geoms' (exact geometry), their reach
-        taken with the capsule pair's rate.
+        A pair's reach is its distance predicted over the horizon at its closing rate, ``d + T min(d', 0)``;
+        pairs moving apart reach their distance. The pairs are the capsules', or with ``geom_model`` the
+        geoms' (exact geometry), their reach taken with the capsule pair's rate.
 
         ``data`` holds the kinematics, Jacobians and zero-acceleration drift of this tick (after
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
@@ -434,9 +435,11 @@ class LegClearance:
             self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
             reach = dist + closing
             chosen = []
-            for p in np.argsort(reach)[: self.rows].tolist():
-                if reach[p] > self.activation_m:
+            for p in np.argsort(dist).tolist():
+                if len(chosen) == self.rows:
                     break
+                if reach[p] > self.activation_m:
+                    continue
                 n = gap[p] / max(float(centre[p]), 1e-9)
                 chosen.append(
                     (
@@ -505,14 +508,14 @@ class LegClearance:
         gap: np.ndarray,
         centre: np.ndarray,
     ) -> list[tuple[int, int, tuple[float, ...], tuple[float, ...], tuple[float, ...], float]]:
-        """Return the ``rows`` geom pairs of smallest reach by MuJoCo's exact distance (module docstring).
+        """Return the ``rows`` closest geom pairs within reach by MuJoCo's exact distance (module docstring).
 
         ``frames``: this tick's frame placements, ``(rotation, translation)`` per frame id, as Pinocchio gives
         them (its own arrays: a C-ordered copy would round a product differently); ``bound``: every capsule
         pair's distance (a lower bound of its geoms'); ``closing``: per capsule pair ``T min(d', 0)``, in [m]
         (a geom pair's reach is its exact distance plus its capsule pair's ``closing``, so ``bound +
-        closing`` bounds it); ``gap`` / ``centre`` the vector / distance between the capsule pair's segments
-        (the normal where the geoms' closest points coincide).
+        closing`` bounds it from below); ``gap`` / ``centre`` the vector / distance between the capsule
+        pair's segments (the normal where the geoms' closest points coincide).
         """
         ii, jj = self._pairs[swing_side]
         ids_a, ids_b = self._caps[swing_side][0], self._caps[stance_side][0]
@@ -520,14 +523,15 @@ class LegClearance:
         md, fromto, placed = self._mj_data, self._fromto, set()
         # per geom pair: its chosen-pair tuple, or None when out of reach
         found: dict[tuple[int, int], tuple[int, int, tuple, tuple, tuple, float] | None] = {}
-        reach_of: dict[tuple[int, int], float] = {}
-        best: list[float] = []  # the exact pairs' reaches found, ascending
+        best: list[float] = []  # the exact distances found, ascending
         reach_bound = bound + closing
         nearest = np.inf
-        for p in np.argsort(reach_bound).tolist():
-            lower = float(reach_bound[p])
-            if lower > self.activation_m or (len(best) >= self.rows and lower >= best[self.rows - 1]):
+        for p in np.argsort(bound).tolist():
+            lower = float(bound[p])
+            if len(best) >= self.rows and lower >= best[self.rows - 1]:
                 break
+            if reach_bound[p] > self.activation_m:
+                continue
             i, j = int(ii[p]), int(jj[p])
             ga, gb = int(geoms_a[i]), int(geoms_b[j])
             if (ga, gb) in found:
@@ -557,11 +561,10 @@ class LegClearance:
             else:
                 normal = tuple((gap[p] / max(float(centre[p]), 1e-9)).tolist())
             found[(ga, gb)] = (ids_a[i], ids_b[j], point_a, point_b, normal, distance)
-            reach_of[(ga, gb)] = distance + float(closing[p])
-            bisect.insort(best, reach_of[(ga, gb)])
-        pairs = sorted((k for k, f in found.items() if f is not None), key=reach_of.__getitem__)
+            bisect.insort(best, distance)
+        pairs = sorted((f for f in found.values() if f is not None), key=lambda f: f[5])
         self.last_min_distance_m = nearest if pairs else (float(bound.min()) if len(bound) else np.inf)
-        return [found[k] for k in pairs[: self.rows]]
+        return pairs[: self.rows]
 
     def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
         """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.

@@ -190,10 +190,11 @@ def test_closing_rates_are_the_distances_derivatives(models) -> None:
     assert np.abs(rates).max() > 0.5  # the motion is fast: the check is not of near-zero numbers
 
 
-def test_rows_go_to_the_pairs_of_smallest_reach(models) -> None:
-    """The rows are ordered by the distance predicted over the horizon, d + T min(d', 0), with d' the rows'
-    own Jacobian rate; a pair closing fast from beyond ``activation_m`` gets a row, the same pair moving apart
-    does not, and at rest the rows are the closest pairs (exact geometry)."""
+def test_a_pair_closing_fast_from_beyond_the_range_gets_a_row(models) -> None:
+    """The rows are the closest pairs whose reach, the distance predicted over the horizon d + T min(d', 0)
+    (d' the rows' own Jacobian rate), is within ``activation_m``: at rest the pairs MuJoCo finds nearest, a
+    pair closing fast from beyond the range let in beside them, the same pairs moving apart not (exact
+    geometry)."""
     mj, model = models
     lc = _exact(mj, model, rows=4, activation_m=0.1)
     q = rb.mj_to_pin_q(mj.key("stand").qpos.copy())
@@ -214,10 +215,11 @@ def test_rows_go_to_the_pairs_of_smallest_reach(models) -> None:
         got[rate_rad_s] = lc.closest_pairs(data, v, "left")
     at_rest, closing, opening = got[0.0], got[-5.0], got[5.0]
     assert [p.distance_m for p in at_rest] == pytest.approx([d for d in nearest if d < 0.1][:4], abs=1e-9)
-    reach = [p.distance_m + 0.1 * min(p.rate_mps, 0.0) for p in closing]
-    assert reach == sorted(reach) and reach[-1] < 0.1
-    assert closing[0].distance_m > 0.1 and closing[0].rate_mps < -2.0  # out of the plain range, let in
-    assert all(p.distance_m < 0.1 and p.rate_mps > 0.0 for p in opening)
+    distances = [p.distance_m for p in closing]
+    assert distances == sorted(distances) and len(closing) == 4
+    assert all(p.distance_m + 0.1 * min(p.rate_mps, 0.0) <= 0.1 for p in closing)
+    assert closing[-1].distance_m > 0.1 and closing[-1].rate_mps < -0.5  # out of the plain range, let in
+    assert len(opening) == len(at_rest) < 4 and all(p.distance_m < 0.1 for p in opening)
 
 
 def test_capsule_distance_tracks_mujoco(models) -> None:
