@@ -10,16 +10,9 @@ side that contain it (:func:`_box_cover`), a sphere as a point, any other shape 
 as a box). Every tick :class:`LegClearance` takes the ``rows`` closest pairs (lifted capsule,
 stance capsule), with ``d`` the distance between the surfaces and ``n`` the unit vector between the closest
 points, and bounds ``d + d' T + d'' T^2 / 2 >= d_min`` with
-``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``.
-The rows go to the closest pairs whose *reach*, the distance predicted over the horizon at the closing rate,
-``d + T min(d', 0)``, is within ``activation_m``. Gating by the distance alone let a fast pair in too late: on
-the realistic rock at 202.5 deg (noise seed 2, 411 N) the lifted leg swung back at 11 rad/s and its foot
-entered the 0.1 m range closing at 5.7 m/s, 17 ms from the stance shank; the capped rows could not stop it
-(a 15 mm overlap, 3.5 kN). Ranking by the reach as well (the rows to the pairs whose bound demands the most)
-was mapped and not adopted: it lost the ideal rock's 202.5 deg to 0.66 of the bound and left a lifted leg
-held on the rows at ``d_min`` with the torso 0.29 rad over (``docs/sweeps/2026-12-25-reach-gate``). The
-demanded acceleration is capped, so an already violated row is a bounded push apart, not an infeasible
-problem.
+``d'' = n . ((J_a - J_b) qdd + drift_a - drift_b)`` (the change of ``n`` neglected) over the horizon ``T``;
+pairs farther apart than ``activation_m`` get no bound. The demanded acceleration is capped, so an already
+violated row is a bounded push apart, not an infeasible problem.
 
 **Exact geometry.** Given the MuJoCo model (``geom_model``), the capsules only pick the candidates: they
 contain their geoms, so a capsule pair's distance is a lower bound of its two geoms' distance. The geom pairs
@@ -183,17 +176,6 @@ def closest_points(
     return a0 + d1 * s[:, None], b0 + d2 * t[:, None]
 
 
-def _normal_dot_cross(normal: np.ndarray, w: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Return ``n . (w x r)`` per row of three ``(K, 3)`` arrays, shape ``(K,)``.
-
-    On columns: ``np.cross`` is several times slower on a hundred rows.
-    """
-    nx, ny, nz = normal.T
-    wx, wy, wz = w.T
-    rx, ry, rz = r.T
-    return nx * (wy * rz - wz * ry) + ny * (wz * rx - wx * rz) + nz * (wx * ry - wy * rx)
-
-
 def distance_lower_bound(
     distance_m: float,
     min_distance_m: float,
@@ -233,10 +215,6 @@ class _PairLayout(NamedTuple):
     """Per pair, the lifted capsule's radius, shape ``(K,)`` in [m]."""
     stance_radius_m: np.ndarray
     """Per pair, the stance capsule's radius, shape ``(K,)`` in [m]."""
-    lifted_frame: np.ndarray
-    """Per pair, the lifted capsule's frame, an index into ``frames``, shape ``(K,)``."""
-    stance_frame: np.ndarray
-    """Per pair, the stance capsule's frame, an index into ``frames``, shape ``(K,)``."""
 
 
 class PairTerms(NamedTuple):
@@ -260,7 +238,7 @@ class LegClearance:
         capsules: per side (``"left"``, ``"right"``) the leg's capsules.
         rows: how many closest pairs get a row each tick.
         min_distance_m: the surfaces are kept this far apart, in [m].
-        activation_m: pairs whose reach (``d + T min(d', 0)``) is beyond this get no bound, in [m].
+        activation_m: pairs farther apart than this get no bound, in [m].
         horizon_s: the rows' horizon ``T``, in [s].
         acc_max: largest separating acceleration a row may demand, in [m/s^2].
         geom_model: the MuJoCo model the capsules were taken from: with it the distances are the geoms'
@@ -339,8 +317,6 @@ class LegClearance:
                 2 * na + nb + jj,
                 self._caps[swing][3][ii],
                 self._caps[stance][3][jj],
-                cap_frame[ii],
-                cap_frame[na + jj],
             )
         self._mj = geom_model
         if geom_model is not None:
@@ -381,40 +357,10 @@ class LegClearance:
             world[lay.stance_second],
         )
 
-    def _closing_rates(
-        self,
-        data: pin.Data,
-        swing_side: str,
-        placed: dict[int, tuple[np.ndarray, np.ndarray]],
-        point_a: np.ndarray,
-        point_b: np.ndarray,
-        normal: np.ndarray,
-    ) -> np.ndarray:
-        """Return every capsule pair's distance rate ``n . (v_a - v_b)``, shape ``(K,)`` in [m/s].
-
-        ``point_a`` / ``point_b``: the pairs' closest points on the lifted / stance segments, ``(K, 3)`` in
-        the world; ``normal``: the unit vectors between them, ``(K, 3)``. A point's velocity is its frame's
-        (Pinocchio's ``data.v`` of this tick, world-aligned) at that point: ``v + w x (p - origin)``.
-        """
-        lay = self._layout[swing_side]
-        # each frame's (linear, angular) velocity, world-aligned, shape (F, 6)
-        twist = np.array([pin.getFrameVelocity(self.model, data, f, _LWA).vector for f in lay.frames])
-        origin = np.array([placed[f][1] for f in lay.frames])  # (F, 3)
-        twist_a, twist_b = twist[lay.lifted_frame], twist[lay.stance_frame]
-        r_a, r_b = point_a - origin[lay.lifted_frame], point_b - origin[lay.stance_frame]
-        linear = np.einsum("ki,ki->k", normal, twist_a[:, :3] - twist_b[:, :3])
-        return (
-            linear
-            + _normal_dot_cross(normal, twist_a[:, 3:], r_a)
-            - _normal_dot_cross(normal, twist_b[:, 3:], r_b)
-        )
-
     def closest_pairs(self, data: pin.Data, v: np.ndarray, swing_side: str) -> list[PairTerms]:
-        """Return the ``rows`` closest (lifted, stance) pairs whose reach is within ``activation_m``.
+        """Return the ``rows`` closest (lifted, stance) pairs within ``activation_m``, closest first.
 
-        A pair's reach is its distance predicted over the horizon at its closing rate, ``d + T min(d', 0)``;
-        pairs moving apart reach their distance. The pairs are the capsules', or with ``geom_model`` the
-        geoms' (exact geometry), their reach taken with the capsule pair's rate.
+        The pairs are the capsules', or with ``geom_model`` the geoms' (exact geometry).
 
         ``data`` holds the kinematics, Jacobians and zero-acceleration drift of this tick (after
         ``computeAllTerms`` and ``updateFramePlacements``); ``v`` the velocity, shape ``(nv,)``.
@@ -428,18 +374,13 @@ class LegClearance:
         centre = np.linalg.norm(gap, axis=1)
         lay = self._layout[swing_side]
         dist = centre - lay.lifted_radius_m - lay.stance_radius_m
-        rate = self._closing_rates(data, swing_side, placed, pa, pb, gap / np.maximum(centre, 1e-9)[:, None])
-        closing = self.horizon_s * np.minimum(rate, 0.0)  # how much nearer each pair comes over the horizon
         # per chosen pair: (lifted frame, stance frame, lifted point, stance point, unit normal, distance)
         if self._mj is None:
             self.last_min_distance_m = float(dist.min()) if len(dist) else np.inf
-            reach = dist + closing
             chosen = []
-            for p in np.argsort(dist).tolist():
-                if len(chosen) == self.rows:
+            for p in np.argsort(dist)[: self.rows].tolist():
+                if dist[p] > self.activation_m:
                     break
-                if reach[p] > self.activation_m:
-                    continue
                 n = gap[p] / max(float(centre[p]), 1e-9)
                 chosen.append(
                     (
@@ -452,7 +393,7 @@ class LegClearance:
                     )
                 )
         else:
-            chosen = self._exact_pairs(placed, swing_side, stance_side, dist, closing, gap, centre)
+            chosen = self._exact_pairs(placed, swing_side, stance_side, dist, gap, centre)
         if not chosen:
             return []
         model = self.model
@@ -504,18 +445,15 @@ class LegClearance:
         swing_side: str,
         stance_side: str,
         bound: np.ndarray,
-        closing: np.ndarray,
         gap: np.ndarray,
         centre: np.ndarray,
     ) -> list[tuple[int, int, tuple[float, ...], tuple[float, ...], tuple[float, ...], float]]:
-        """Return the ``rows`` closest geom pairs within reach by MuJoCo's exact distance (module docstring).
+        """Return the ``rows`` closest geom pairs by MuJoCo's exact distance (see the module docstring).
 
         ``frames``: this tick's frame placements, ``(rotation, translation)`` per frame id, as Pinocchio gives
         them (its own arrays: a C-ordered copy would round a product differently); ``bound``: every capsule
-        pair's distance (a lower bound of its geoms'); ``closing``: per capsule pair ``T min(d', 0)``, in [m]
-        (a geom pair's reach is its exact distance plus its capsule pair's ``closing``, so ``bound +
-        closing`` bounds it from below); ``gap`` / ``centre`` the vector / distance between the capsule
-        pair's segments (the normal where the geoms' closest points coincide).
+        pair's distance (a lower bound of its geoms'), ``gap`` / ``centre`` the vector / distance between
+        the capsule pair's segments (the normal where the geoms' closest points coincide).
         """
         ii, jj = self._pairs[swing_side]
         ids_a, ids_b = self._caps[swing_side][0], self._caps[stance_side][0]
@@ -524,14 +462,10 @@ class LegClearance:
         # per geom pair: its chosen-pair tuple, or None when out of reach
         found: dict[tuple[int, int], tuple[int, int, tuple, tuple, tuple, float] | None] = {}
         best: list[float] = []  # the exact distances found, ascending
-        reach_bound = bound + closing
-        nearest = np.inf
         for p in np.argsort(bound).tolist():
             lower = float(bound[p])
-            if len(best) >= self.rows and lower >= best[self.rows - 1]:
+            if lower > self.activation_m or (len(best) >= self.rows and lower >= best[self.rows - 1]):
                 break
-            if reach_bound[p] > self.activation_m:
-                continue
             i, j = int(ii[p]), int(jj[p])
             ga, gb = int(geoms_a[i]), int(geoms_b[j])
             if (ga, gb) in found:
@@ -543,12 +477,10 @@ class LegClearance:
                     md.geom_xpos[g] = body_translation + body_rotation @ pos
                     md.geom_xmat[g] = (body_rotation @ rot).ravel()
                     placed.add(g)
-            reach_max = self.activation_m - float(closing[p])  # farther than this, its reach is out of range
-            distance = float(mujoco.mj_geomDistance(self._mj, md, ga, gb, reach_max, fromto))
-            if distance >= reach_max:
+            distance = float(mujoco.mj_geomDistance(self._mj, md, ga, gb, self.activation_m, fromto))
+            if distance >= self.activation_m:
                 found[(ga, gb)] = None
                 continue
-            nearest = min(nearest, distance)
             # on Python floats (the bits of the numpy 3-vector algebra: a 3-element dot is summed in order)
             ax, ay, az, bx, by, bz = fromto.tolist()
             dx, dy, dz = ax - bx, ay - by, az - bz
@@ -563,13 +495,13 @@ class LegClearance:
             found[(ga, gb)] = (ids_a[i], ids_b[j], point_a, point_b, normal, distance)
             bisect.insort(best, distance)
         pairs = sorted((f for f in found.values() if f is not None), key=lambda f: f[5])
-        self.last_min_distance_m = nearest if pairs else (float(bound.min()) if len(bound) else np.inf)
+        self.last_min_distance_m = pairs[0][5] if pairs else (float(bound.min()) if len(bound) else np.inf)
         return pairs[: self.rows]
 
     def write(self, data: pin.Data, v: np.ndarray, swing_side: str, C: np.ndarray, lower: np.ndarray) -> None:
         """Write ``rows`` rows into ``C`` (shape ``(rows, >= nv)``, the acceleration block) and ``lower``.
 
-        Rows beyond the pairs whose reach is within ``activation_m`` are left free (zero row, ``-inf`` bound).
+        Rows beyond the pairs within ``activation_m`` are left free (zero row, ``-inf`` bound).
         """
         nv = self.model.nv
         C[:, :nv] = 0.0
