@@ -14,7 +14,6 @@ rest = sys.argv[5:]
 log = []
 cls = [c for c in vars(pm).values() if isinstance(c, type) and hasattr(c, "step") and hasattr(c, "_make_estimate")][0]
 orig = cls.step
-side_of = {}
 def leg_side(m, b):
     while b > 0:
         n = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or ""

@@ -1,4 +1,4 @@
-import mujoco, timeit
+import mujoco
 from surena_sim import runner, leg_clearance as lc
 n = [0, 0]
 orig = mujoco.mj_geomDistance
