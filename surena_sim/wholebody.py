@@ -126,6 +126,14 @@ class WholeBodyGains:
             (pelvis, arms, lifted leg) make up the rest of the momentum; 0 disables it.
         flywheel_rate_kd: its rate gain, in [1/s].
         w_posture_legs, w_posture_upper: posture regularisation weights (legs / waist and arms).
+        w_posture_upper_rigid: the waist and arms' posture weight, in place of ``w_posture_upper``, on a
+            robot whose legs and waist cannot lean the torso about both axes in its stance (the reduced
+            model's flywheel is then the trunk and arms' composite, a rigid body:
+            :func:`surena_sim.robot.with_joint_flywheel`); set by the plant. With ``w_posture_upper`` the
+            Unitree H1 (no waist pitch or roll, no ankle roll) spun its arms as reaction wheels during a
+            floor push, its shoulders ran into their ranges and stayed there, and the torso stayed
+            leaned (0.29 rad at the end of a 393 N push at 225 deg, 0.16 rad at 588 N at 112.5 deg); with
+            0.01 and 0.1 both recover.
         w_posture_leg_yaw: posture weight of each leg's hinge most nearly vertical in the start pose
             (the hip yaw, :func:`surena_sim.scene.leg_yaw_joint`), in place of ``w_posture_legs``. With
             the legs' weight the stance hip yaw ran to its range while a sideways push on the rock leaned
@@ -194,6 +202,7 @@ class WholeBodyGains:
     flywheel_rate_kd: float = 10.0
     w_posture_legs: float = 0.01
     w_posture_upper: float = 1e-3
+    w_posture_upper_rigid: float = 0.1
     w_posture_leg_yaw: float | None = 1.0
     w_posture_vertical_lean: float = 1.0
     posture_vertical_lean_rad: tuple[float, float] = (0.7, 1.2)

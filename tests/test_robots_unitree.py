@@ -159,3 +159,73 @@ def test_h1_cannot_stand_on_one_flat_foot():
     # no ankle roll: with the pelvis upright the lean tilts the sole, and nothing can level it
     with pytest.raises(ModelError, match="no ankle roll"):
         build_scene("lumber", "right", robot=resolve_robot("unitree_h1"))
+
+
+@pytest.mark.parametrize(
+    ("name", "terrain", "support", "rigid"),
+    [
+        ("unitree_h1", "floor", "both", True),  # no waist pitch or roll, no ankle roll
+        ("unitree_g1", "rock", "right", True),  # on one foot its legs and waist cannot roll the torso
+        ("unitree_g1", "floor", "both", False),
+        ("surena3", "rock", "right", False),
+    ],
+)
+def test_arms_weigh_as_part_of_the_flywheel_where_the_joints_cannot_lean_the_torso(
+    name, terrain, support, rigid
+):
+    """Where the legs and the waist cannot lean the torso about both axes (no joint flywheel in the
+    stance, measured by ``measure_joint_flywheel``, not named), the reduced model's flywheel is the trunk
+    and arms' composite, and the whole-body layer weighs the waist and arms' posture
+    ``w_posture_upper_rigid``; elsewhere ``w_posture_upper`` (surena3's every stance keeps its weights)."""
+    from surena_sim.joint_flywheel import measure_joint_flywheel
+    from surena_sim.plants.mujoco import MujocoPlant
+    from surena_sim.scenario import load_scenario
+    from surena_sim.wholebody import WholeBodyGains
+
+    stance = f'stance.support="{support}"'
+    sc = load_scenario("quiet-stance", [f'robot.name="{name}"', f'terrain.kind="{terrain}"', stance])
+    plant = MujocoPlant(sc)
+    measured = measure_joint_flywheel(
+        plant.model, plant.scene.initial_qpos, plant.robot_description, plant.scene.stance_sides
+    )
+    assert plant.rigid_upper_body is rigid is (measured is None)
+    m, defaults = plant.model, WholeBodyGains()
+    want = defaults.w_posture_upper_rigid if rigid else defaults.w_posture_upper
+    assert defaults.w_posture_upper_rigid > defaults.w_posture_upper
+    legs = set(plant.robot_description.leg_joints)
+    upper = [j for j in range(1, m.njnt) if m.joint(j).name not in legs]
+    assert upper
+    for j in upper:
+        assert plant.wbc.builder.posture_weight[m.jnt_dofadr[j] - 6] == want, m.joint(j).name
+
+
+@pytest.mark.slow
+def test_h1_brings_its_arms_and_torso_back_after_a_floor_push():
+    """The H1 pushed 393 N for 0.05 s at 225 deg on the floor (0.61 of its bound there) swings its arms as
+    reaction wheels during the push; held to the trunk's posture, they are back within 0.1 rad of the start
+    3 s after it, and the torso within 0.1 rad of upright. (With ``w_posture_upper`` the shoulders stayed at
+    their ranges, 2.8 rad out, and the torso leaned 0.29 rad to the end.)"""
+    import math
+
+    from surena_sim.controller import build_controller
+    from surena_sim.plants import make_plant, robot_params_for
+    from surena_sim.runner import ALL_COLUMNS, resolve_scenario, simulate
+    from surena_sim.support import controller_support_inset
+
+    a = math.radians(225.0)
+    push = f"push=[{{start=1.0, duration=0.05, force=[{392.8 * math.cos(a)}, {392.8 * math.sin(a)}, 0.0]}}]"
+    sc = resolve_scenario(
+        "quiet-stance", None, ["robot.name=unitree_h1", push, "duration=4.05", "sim.allow_short=true"], None
+    )
+    robot = robot_params_for(sc)
+    ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
+    plant = make_plant(sc, robot=robot, support_inset=controller_support_inset(ctrl))
+    rec = simulate(sc, ctrl, plant)
+    m, d = plant.model, plant.data
+    legs = set(plant.robot_description.leg_joints)
+    arms = [j for j in range(1, m.njnt) if m.joint(j).name not in legs and "shoulder" in m.joint(j).name]
+    assert len(arms) == 6
+    start = plant.scene.initial_qpos
+    worst = max(abs(d.qpos[m.jnt_qposadr[j]] - start[m.jnt_qposadr[j]]) for j in arms)
+    assert worst < 0.1
+    assert rec.table[-1, ALL_COLUMNS.index("torso_tilt_rad")] < 0.1

@@ -64,6 +64,7 @@ from surena_sim.estimation.centroidal import CentroidalEstimator
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
+from surena_sim.joint_flywheel import measure_joint_flywheel
 from surena_sim.leg_clearance import leg_capsules
 from surena_sim.plants.base import PlantSample
 from surena_sim.robots.description import SIDES
@@ -197,6 +198,15 @@ class MujocoPlant:
         self.data = mujoco.MjData(self.model)
         self.true_robot: RobotParams = rb.robot_params(
             self.scene, robot=self.robot_description, flywheel=scenario.robot.flywheel
+        )
+        #: the legs and the waist cannot lean the torso about both axes in this stance: the reduced model's
+        #: flywheel is the trunk and arms' composite, and the whole-body layer holds the arms to it
+        self.rigid_upper_body = (
+            scenario.robot.flywheel == "joints"
+            and measure_joint_flywheel(
+                self.model, self.scene.initial_qpos, self.robot_description, self.scene.stance_sides
+            )
+            is None
         )
         #: the reduced-model parameters the controllers believe (``[mismatch]`` applied)
         self.robot: RobotParams = mismatched_robot_params(self.true_robot, scenario.mismatch)
@@ -357,6 +367,8 @@ class MujocoPlant:
         yaws = actuated_mask(leg_yaw_joint(m, start, robot.leg(side).joints) for side in SIDES)
         verticals = actuated_mask(vertical_hinges(m, start))
         gains = gains if gains is not None else gains_for_mass(self.true_robot.mass_kg)
+        if self.rigid_upper_body:  # the flywheel is the trunk and arms' composite (see WholeBodyGains)
+            gains = dataclasses.replace(gains, w_posture_upper=gains.w_posture_upper_rigid)
         if gains.com_height_sag_m is None:  # in double support only (see WholeBodyGains)
             sag = 0.0 if self.scene.swing_sides else rb.upper_body_sag_m(self.scene.robot_model, robot=robot)
             gains = dataclasses.replace(gains, com_height_sag_m=sag)
