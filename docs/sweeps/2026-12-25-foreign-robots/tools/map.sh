@@ -1,0 +1,5 @@
+#!/bin/bash
+# map.sh SNAP SCENARIO OUT [args]
+SNAP=$1; SCEN=$2; OUT=$3; shift 3
+cd $SNAP && source /work/main/.venv/bin/activate && PYTHONPATH=$SNAP:$SNAP/.pp surena-sim stress $SCEN --directions 16 --workers 2 --backend process --no-progress --out $OUT "$@" > $OUT.log 2>&1
+echo done >> $OUT.log

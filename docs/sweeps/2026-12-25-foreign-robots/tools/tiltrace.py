@@ -1,0 +1,35 @@
+"""tiltrace.py TOML T0 T1 [k=v...]: per tick the leg torques at their limits, the soles' tilt and the planned per-foot normal force."""
+import sys
+import numpy as np
+import mujoco
+from surena_sim.runner import resolve_scenario, simulate
+from surena_sim.controller import build_controller
+from surena_sim.support import controller_support_inset
+from surena_sim.plants import make_plant, robot_params_for
+from surena_sim import wholebody
+toml, t0, t1 = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+sc = resolve_scenario(toml, None, sys.argv[4:], None)
+robot = robot_params_for(sc)
+ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
+plant = make_plant(sc, robot=robot, support_inset=controller_support_inset(ctrl))
+m, d = plant.model, plant.data
+names = [m.joint(m.actuator_trnid[a, 0]).name for a in range(m.nu)]
+desc = plant.robot_description
+sole = {s: m.site(desc.leg(s).sole_site).id for s in ("left", "right")}
+orig = wholebody.WholeBodyLayer.step
+n = [0]
+def step(self, *a, **k):
+    out = orig(self, *a, **k)
+    n[0] += 1
+    if t0 <= d.time <= t1 and n[0] % 3 == 0:
+        tau = out.tau
+        lo, hi = self.builder.torque_lower, self.builder.torque_upper
+        sat = [names[i].replace("_joint", "") + f"={tau[plant._act_index[i]]:.0f}" for i in range(m.nu)
+               if min(tau[plant._act_index[i]] - lo[plant._act_index[i]], hi[plant._act_index[i]] - tau[plant._act_index[i]]) < 1e-6]
+        f = out.forces_in_world
+        half = len(f) // 2
+        tilt = {s: float(np.arccos(np.clip(d.site_xmat[sole[s]][8], -1, 1))) for s in sole}
+        print(f"{d.time:.3f} fz L/R plan {f[:half, 2].sum():6.1f} {f[half:, 2].sum():6.1f} tilt L/R {tilt['left']:.3f} {tilt['right']:.3f} fb={out.fallback} sat: {' '.join(sat)}", flush=True)
+    return out
+wholebody.WholeBodyLayer.step = step
+rec = simulate(sc, ctrl, plant)
