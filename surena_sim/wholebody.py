@@ -133,7 +133,8 @@ class WholeBodyGains:
             Unitree H1 (no waist pitch or roll, no ankle roll) spun its arms as reaction wheels during a
             floor push, its shoulders ran into their ranges and stayed there, and the torso stayed
             leaned (0.29 rad at the end of a 393 N push at 225 deg, 0.16 rad at 588 N at 112.5 deg); with
-            0.01 and 0.1 both recover.
+            0.01 and 0.1 both recover, and with 0.1 its 16-direction floor map goes min 0.518 -> 0.640
+            (``docs/sweeps/2026-12-25-foreign-robots``).
         w_posture_leg_yaw: posture weight of each leg's hinge most nearly vertical in the start pose
             (the hip yaw, :func:`surena_sim.scene.leg_yaw_joint`), in place of ``w_posture_legs``. With
             the legs' weight the stance hip yaw ran to its range while a sideways push on the rock leaned

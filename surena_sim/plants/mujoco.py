@@ -148,7 +148,10 @@ class MujocoPlant:
         oracle: fill ``push_force_true_in_world`` in the estimates (oracle-mode controllers only).
         mode: ``"wbc"`` (the whole-body QP) or ``"posture"`` (joint PD placeholder).
         gains: whole-body task gains (default: :class:`WholeBodyGains` scaled to the robot's mass by
-            :func:`gains_for_mass`; given gains are used as they are).
+            :func:`gains_for_mass`; given gains are not scaled). The stance sets two of either: the CoM
+            height's sag when ``com_height_sag_m`` is ``None``, and the waist and arms' posture weight
+            (``w_posture_upper_rigid``) where the legs and the waist cannot lean the torso
+            (``rigid_upper_body``).
         support_from_geometry: give the controller the stance soles' footprint from the contact geometry
             instead of the estimator's instantaneous-contact polygon (see :meth:`_make_estimate`).
         support_inset: the balance controller's safety inset of the footprint (its ``usable_support``,
