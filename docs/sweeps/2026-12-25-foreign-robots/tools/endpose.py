@@ -1,16 +1,12 @@
 """endpose.py TOML [k=v ...]: run the scenario, print every hinge at the end against its range (and its torque)."""
 import sys
+
 import numpy as np
-from surena_sim.runner import resolve_scenario, simulate
-from surena_sim.controller import build_controller
-from surena_sim.support import controller_support_inset
-from surena_sim.plants import make_plant, robot_params_for
+from closed_loop import build
+from surena_sim.runner import simulate
 toml = sys.argv[1]
 ov = [a for a in sys.argv[2:]]
-sc = resolve_scenario(toml, None, ov, None)
-robot = robot_params_for(sc)
-ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
-plant = make_plant(sc, robot=robot, support_inset=controller_support_inset(ctrl))
+sc, ctrl, plant = build(toml, ov)
 rec = simulate(sc, ctrl, plant)
 m, d = plant.model, plant.data
 import mujoco

@@ -1,17 +1,13 @@
 """tiltrace.py TOML T0 T1 [k=v...]: per tick the leg torques at their limits, the soles' tilt and the planned per-foot normal force."""
 import sys
+
 import numpy as np
+from closed_loop import build
+from surena_sim.runner import simulate
 import mujoco
-from surena_sim.runner import resolve_scenario, simulate
-from surena_sim.controller import build_controller
-from surena_sim.support import controller_support_inset
-from surena_sim.plants import make_plant, robot_params_for
 from surena_sim import wholebody
 toml, t0, t1 = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-sc = resolve_scenario(toml, None, sys.argv[4:], None)
-robot = robot_params_for(sc)
-ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
-plant = make_plant(sc, robot=robot, support_inset=controller_support_inset(ctrl))
+sc, ctrl, plant = build(toml, sys.argv[4:])
 m, d = plant.model, plant.data
 names = [m.joint(m.actuator_trnid[a, 0]).name for a in range(m.nu)]
 desc = plant.robot_description
