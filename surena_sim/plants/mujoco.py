@@ -64,7 +64,6 @@ from surena_sim.estimation.centroidal import CentroidalEstimator
 from surena_sim.estimation.kinematic_inertial import KinematicInertialEstimator
 from surena_sim.estimation.mismatch import mismatched_pinocchio_model, mismatched_robot_params
 from surena_sim.estimation.sensors import SensorModel
-from surena_sim.joint_flywheel import measure_joint_flywheel
 from surena_sim.leg_clearance import leg_capsules
 from surena_sim.plants.base import PlantSample
 from surena_sim.robots.description import SIDES
@@ -203,14 +202,9 @@ class MujocoPlant:
             self.scene, robot=self.robot_description, flywheel=scenario.robot.flywheel
         )
         #: the legs and the waist cannot lean the torso about both axes in this stance: the reduced model's
-        #: flywheel is the trunk and arms' composite, and the whole-body layer holds the arms to it
-        self.rigid_upper_body = (
-            scenario.robot.flywheel == "joints"
-            and measure_joint_flywheel(
-                self.model, self.scene.initial_qpos, self.robot_description, self.scene.stance_sides
-            )
-            is None
-        )
+        #: flywheel is the trunk and arms' composite, and the whole-body layer holds the arms to it (the
+        #: joint flywheel measured above gives a lean map; where there is none, the composite has no map)
+        self.rigid_upper_body = scenario.robot.flywheel == "joints" and self.true_robot.flywheel_lean is None
         #: the reduced-model parameters the controllers believe (``[mismatch]`` applied)
         self.robot: RobotParams = mismatched_robot_params(self.true_robot, scenario.mismatch)
         base_pin = rb.pinocchio_model(robot=self.robot_description)
