@@ -647,6 +647,30 @@ def default_out_dir(scenario: Scenario) -> Path:
     return Path("runs") / f"{scenario.name}-{scenario.controller.name}"
 
 
+def build_closed_loop(scenario: Scenario) -> tuple[Any, Any]:
+    """Return ``(controller, plant)`` for a resolved scenario, as :func:`run` simulates them.
+
+    The robot's reduced-model parameters (``robot_params_for``), the scenario's registered controller built
+    with them, and its plant with the controller's oracle wish and support inset; pass both to
+    :func:`simulate`.
+
+    Raises:
+        ControllerError, ModelError: an unknown controller or a robot model that cannot be loaded.
+
+    """
+    from surena_sim.plants import make_plant, robot_params_for
+
+    robot = robot_params_for(scenario)
+    ctrl = build_controller(scenario.controller.name, scenario.controller.params, robot)
+    plant = make_plant(
+        scenario,
+        oracle=bool(getattr(ctrl, "wants_oracle", False)),
+        robot=robot,
+        support_inset=controller_support_inset(ctrl),
+    )
+    return ctrl, plant
+
+
 def run(
     scenario: Scenario | str | Path,
     *,
@@ -680,16 +704,7 @@ def run(
 
     """
     sc = resolve_scenario(scenario, controller, overrides, seed)
-    from surena_sim.plants import make_plant, robot_params_for
-
-    robot = robot_params_for(sc)
-    ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
-    plant = make_plant(
-        sc,
-        oracle=bool(getattr(ctrl, "wants_oracle", False)),
-        robot=robot,
-        support_inset=controller_support_inset(ctrl),
-    )
+    ctrl, plant = build_closed_loop(sc)
     render = bool(video and write_outputs)
     if render and plant.name != "mujoco":
         _LOG.warning("the %s plant has no full-body state to render: no video", plant.name)

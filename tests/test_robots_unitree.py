@@ -207,19 +207,14 @@ def test_h1_brings_its_arms_and_torso_back_after_a_floor_push():
     their ranges, 2.8 rad out, and the torso leaned 0.29 rad to the end.)"""
     import math
 
-    from surena_sim.controller import build_controller
-    from surena_sim.plants import make_plant, robot_params_for
-    from surena_sim.runner import ALL_COLUMNS, resolve_scenario, simulate
-    from surena_sim.support import controller_support_inset
+    from surena_sim.runner import ALL_COLUMNS, build_closed_loop, resolve_scenario, simulate
 
     a = math.radians(225.0)
     push = f"push=[{{start=1.0, duration=0.05, force=[{392.8 * math.cos(a)}, {392.8 * math.sin(a)}, 0.0]}}]"
     sc = resolve_scenario(
         "quiet-stance", None, ["robot.name=unitree_h1", push, "duration=4.05", "sim.allow_short=true"], None
     )
-    robot = robot_params_for(sc)
-    ctrl = build_controller(sc.controller.name, sc.controller.params, robot)
-    plant = make_plant(sc, robot=robot, support_inset=controller_support_inset(ctrl))
+    ctrl, plant = build_closed_loop(sc)
     rec = simulate(sc, ctrl, plant)
     m, d = plant.model, plant.data
     legs = set(plant.robot_description.leg_joints)
