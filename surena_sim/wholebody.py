@@ -35,8 +35,9 @@ Every control tick (1 kHz by default) it
    wrench of ``f`` about the CoM equals ``Ag qdd + dAg v`` (centroidal dynamics without a push), so this is
    the momentum task ``Ag qdd + dAg v = [m cddot_des; Hdot_des]`` in a cheaper form (6 rows on ``f`` only).
 3. solves it with ProxQP (:mod:`surena_sim.wholebody_qp`, one workspace per contact configuration,
-   updated and warm-started each tick) and returns the torques; a failed solve falls back to the last good
-   torques, decayed, and is counted.
+   updated and warm-started each tick) and returns the torques, plus the joints' dry friction (MuJoCo
+   ``frictionloss``, absent from Pinocchio's dynamics) in the planned direction; a failed solve falls back
+   to the last good torques, decayed, and is counted.
 
 Contacts (:class:`FootContact`, built each tick by the plant from the contact geometry): the floor's sole
 corners (area, 6D); the strip where the sole overlaps a beam of real width (a thin area, 6D: a 2 cm box
@@ -157,6 +158,13 @@ class WholeBodyGains:
         posture_kp, posture_kd: posture PD towards the initial posture, in [1/s^2], [1/s].
         w_qdd_reg, w_force_reg: Tikhonov regularisation on accelerations and forces (per N^2).
         contact_kd: velocity damping on the stance-foot acceleration constraints, in [1/s].
+        friction_comp_speed_radps: the joints' dry friction (MuJoCo ``frictionloss``, which Pinocchio's
+            dynamics lack) is compensated by ``frictionloss tanh(v_plan / friction_comp_speed_radps)`` added
+            to the QP's torques, ``v_plan = v + qdd friction_comp_horizon_s`` the velocity the plan asks
+            for, in [rad/s]. The Menagerie G1 has 0.3 N m on every joint: uncompensated, a foot the plan
+            leaves unloaded in double support did not follow its planned zero acceleration (the ankle's
+            friction against a 0.6 kg foot) and rolled 0.084 rad in 0.2 s; compensated 0.008.
+        friction_comp_horizon_s: see ``friction_comp_speed_radps``, in [s].
         limit_margin_rad: joints are kept this far inside their range, in [rad].
         knee_min_flex_rad: in double support the joint-limit rows keep each knee at least this bent, in
             [rad] (0: only the margin); a straight knee is a singularity of the CoM height
@@ -212,6 +220,8 @@ class WholeBodyGains:
     w_qdd_reg: float = 1e-5
     w_force_reg: float = 1e-6
     contact_kd: float = 20.0
+    friction_comp_speed_radps: float = 0.05
+    friction_comp_horizon_s: float = 0.01
     limit_margin_rad: float = 0.05
     knee_min_flex_rad: float = 0.15
     knee_min_flex_single_rad: float = 0.0
@@ -888,6 +898,8 @@ class WholeBodyLayer:
             (``gains.w_posture_leg_yaw``; ``None``: none).
         vertical_dofs: mask of every hinge about the vertical in the start pose, in the actuated order,
             shape ``(nv - 6,)`` (``gains.w_posture_vertical_lean``; ``None``: none).
+        joint_friction: MuJoCo ``dof_frictionloss`` in Pinocchio's velocity order, shape ``(nv,)`` in [N m]
+            (``None`` or zeros: no compensation; see ``WholeBodyGains.friction_comp_speed_radps``).
 
     """
 
@@ -909,8 +921,12 @@ class WholeBodyLayer:
         leg_yaw_dofs: np.ndarray | None = None,
         leg_geom_model: mujoco.MjModel | None = None,
         vertical_dofs: np.ndarray | None = None,
+        joint_friction: np.ndarray | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
+        friction_nm = None if joint_friction is None else np.asarray(joint_friction, dtype=float)[6:]
+        #: dry friction of the actuated joints, shape ``(nv - 6,)`` in [N m]; ``None`` where there is none
+        self.joint_friction = friction_nm if friction_nm is not None and friction_nm.any() else None
         frames = {"left": sole_frames["left"], "right": sole_frames["right"], "torso": torso_frame}
         g = self.gains
         exact = g.leg_clearance_exact and leg_geom_model is not None
@@ -976,6 +992,16 @@ class WholeBodyLayer:
         self.relaxed_solves += int(retry.ok)
         return retry._replace(solve_us=failed.solve_us + retry.solve_us)
 
+    def _friction_compensation(self, v: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Return the joints' dry friction in the direction the plan moves them, shape ``(nv - 6,)`` in [N m].
+
+        ``frictionloss tanh(v_plan / speed)``, ``v_plan = v + qdd horizon`` (``v``, ``qdd`` shape ``(nv,)``):
+        smooth through zero, so a joint at rest gets none and the feed-forward does not chatter.
+        """
+        g = self.gains
+        planned = v[6:] + qdd[6:] * g.friction_comp_horizon_s
+        return self.joint_friction * np.tanh(planned / g.friction_comp_speed_radps)
+
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         """Take the current posture, feet and torso as the references; forget the solver state."""
         terms = self.terms.compute(q, v)
@@ -1022,6 +1048,8 @@ class WholeBodyLayer:
         if solution.ok:
             tau = torque_map.T @ solution.x
             tau += torque_map.t
+            if self.joint_friction is not None:
+                tau += self._friction_compensation(v, solution.x[: self.nv])
             ok = bool(np.isfinite(tau).all())
         else:
             ok = False

@@ -224,3 +224,65 @@ def test_h1_brings_its_arms_and_torso_back_after_a_floor_push():
     worst = max(abs(d.qpos[m.jnt_qposadr[j]] - start[m.jnt_qposadr[j]]) for j in arms)
     assert worst < 0.1
     assert rec.table[-1, ALL_COLUMNS.index("torso_tilt_rad")] < 0.1
+
+
+def _g1_sole_tilts_after_a_side_push(gains_override: dict) -> tuple[float, float]:
+    """The G1 on the floor pushed 297 N for 0.05 s at 112.5 deg (the right sole unloaded for ~0.3 s): the
+    largest tilt of each sole from level over 0.6 s after the push's start, in [rad] (left, right)."""
+    import dataclasses
+    import math
+
+    from surena_sim.runner import build_closed_loop, resolve_scenario, simulate
+
+    a = math.radians(112.5)
+    push = f"push=[{{start=0.2, duration=0.05, force=[{297.3 * math.cos(a)}, {297.3 * math.sin(a)}, 0.0]}}]"
+    sc = resolve_scenario(
+        "quiet-stance", None, ["robot.name=unitree_g1", push, "duration=0.8", "sim.allow_short=true"], None
+    )
+    ctrl, plant = build_closed_loop(sc)
+    if gains_override:
+        plant.wbc.gains = dataclasses.replace(plant.wbc.gains, **gains_override)
+    m, d = plant.model, plant.data
+    soles = [m.site(plant.robot_description.leg(s).sole_site).id for s in ("left", "right")]
+    worst = [0.0, 0.0]
+    step = plant.step
+
+    def step_and_measure(*args, **kwargs):
+        sample = step(*args, **kwargs)
+        for i, s in enumerate(soles):
+            worst[i] = max(worst[i], math.acos(min(1.0, float(d.site_xmat[s][8]))))
+        return sample
+
+    plant.step = step_and_measure
+    simulate(sc, ctrl, plant)
+    return worst[0], worst[1]
+
+
+@pytest.mark.parametrize("name", ["surena3", "unitree_g1", "unitree_h1"])
+def test_joint_friction_is_compensated_where_the_model_has_it(name):
+    """The whole-body layer takes the joints' dry friction from the simulated model (MuJoCo
+    ``frictionloss``, read independently here): the G1's 0.3 N m per joint; surena3 and the H1 have none
+    and get no compensation term at all (their torques unchanged bit for bit)."""
+    from surena_sim.plants.mujoco import MujocoPlant
+    from surena_sim.scenario import load_scenario
+
+    plant = MujocoPlant(load_scenario("quiet-stance", [f'robot.name="{name}"']))
+    friction = rb.load_mujoco_model(robot=resolve_robot(name)).dof_frictionloss[6:]
+    if friction.any():
+        np.testing.assert_array_equal(plant.wbc.joint_friction, friction)
+    else:
+        assert plant.wbc.joint_friction is None
+    assert (name == "unitree_g1") == friction.any()
+
+
+@pytest.mark.slow
+def test_g1_unloaded_sole_stays_level_with_its_joint_friction_compensated():
+    """The Menagerie G1's joints have 0.3 N m of dry friction (``frictionloss``), which Pinocchio's dynamics
+    lack. Pushed sideways on the floor, the layer plans no load on the far foot for ~0.3 s: compensated, that
+    sole stays level (< 0.01 rad); with the compensation off (an infinite smoothing speed) it rolls past
+    0.03 rad (0.053 measured)."""
+    assert rb.load_mujoco_model(robot=resolve_robot("unitree_g1")).dof_frictionloss[6:].min() > 0.0
+    _, right = _g1_sole_tilts_after_a_side_push({})
+    assert right < 0.01, right  # 0.002 measured (the loaded left sole's edge: 0.009 either way)
+    _, right_off = _g1_sole_tilts_after_a_side_push({"friction_comp_speed_radps": 1e12})
+    assert right_off > 0.03, right_off

@@ -398,6 +398,7 @@ class MujocoPlant:
             leg_yaw_dofs=yaws,
             leg_geom_model=m,
             vertical_dofs=verticals,
+            joint_friction=m.dof_frictionloss.copy(),
         )
 
     def inner_sole_corners(self, side: str) -> np.ndarray:
