@@ -162,8 +162,10 @@ class WholeBodyGains:
             dynamics lack) is compensated by ``frictionloss tanh(v_plan / friction_comp_speed_radps)`` added
             to the QP's torques, ``v_plan = v + qdd friction_comp_horizon_s`` the velocity the plan asks
             for, in [rad/s]. The Menagerie G1 has 0.3 N m on every joint: uncompensated, a foot the plan
-            leaves unloaded in double support did not follow its planned zero acceleration (the ankle's
-            friction against a 0.6 kg foot) and rolled 0.084 rad in 0.2 s; compensated 0.008.
+            left unloaded for 0.3 s in a sideways floor push did not follow its planned zero acceleration
+            (the ankle's friction against a 0.6 kg foot) and rolled 0.053 rad; compensated 0.002. (Its
+            floor map's min went 0.752 -> 0.792 of the bound; the forward 0.1 s push at the CoM it recovers
+            13.43 -> 12.80 N s: the legs' friction had damped that lean.)
         friction_comp_horizon_s: see ``friction_comp_speed_radps``, in [s].
         limit_margin_rad: joints are kept this far inside their range, in [rad].
         knee_min_flex_rad: in double support the joint-limit rows keep each knee at least this bent, in

@@ -1,4 +1,4 @@
-"""g1screen.py CFG ANGLE:IMPULSE,... [k=v ...]: the G1 on the floor, 0.1 s pushes at the CoM (impulse in N s), one run each.
+"""g1screen.py CFG ANGLE:IMPULSE,... [k=v ...] (k=v: --set strings, or wbc.NAME=V gains): the G1 on the floor, 0.1 s pushes at the CoM (impulse in N s), one run each.
 
 CFG: ``own`` (the checkout's keyframe rule as it is), ``knee=K`` (``STAND_MIN_KNEE_RAD = K``: the model's own
 ``stand`` with its knees bent to K rad) or ``frac=F`` (``STAND_COM_FRACTION = F``, for a checkout whose rule bends
@@ -15,7 +15,10 @@ def one(args):
     if cfg.startswith("frac="):
         from surena_sim.robots import adapt
         adapt.STAND_COM_FRACTION = float(cfg[5:])
+    from closed_loop import replace_gains
     from surena_sim.runner import run
+
+    ov = replace_gains(ov)
     f = imp / 0.1
     a = math.radians(angle)
     push = f"push=[{{start=1.0, duration=0.1, force=[{f * math.cos(a)}, {f * math.sin(a)}, 0.0]}}]"

@@ -1,4 +1,4 @@
-"""tiltrace.py TOML T0 T1 [k=v...]: per tick the leg torques at their limits, the soles' tilt and the planned per-foot normal force."""
+"""tiltrace.py TOML T0 T1 [k=v...]: per tick the torques at their limits, the soles' tilt and yaw (the yaw added in the twenty-ninth session) and the planned per-foot normal force."""
 import sys
 
 import numpy as np
@@ -25,7 +25,8 @@ def step(self, *a, **k):
         f = out.forces_in_world
         half = len(f) // 2
         tilt = {s: float(np.arccos(np.clip(d.site_xmat[sole[s]][8], -1, 1))) for s in sole}
-        print(f"{d.time:.3f} fz L/R plan {f[:half, 2].sum():6.1f} {f[half:, 2].sum():6.1f} tilt L/R {tilt['left']:.3f} {tilt['right']:.3f} fb={out.fallback} sat: {' '.join(sat)}", flush=True)
+        yaw = {s: float(np.arctan2(d.site_xmat[sole[s]][3], d.site_xmat[sole[s]][0])) for s in sole}
+        print(f"{d.time:.3f} fz L/R plan {f[:half, 2].sum():6.1f} {f[half:, 2].sum():6.1f} tilt L/R {tilt['left']:.3f} {tilt['right']:.3f} yaw L/R {yaw['left']:+.3f} {yaw['right']:+.3f} fb={out.fallback} sat: {' '.join(sat)}", flush=True)
     return out
 wholebody.WholeBodyLayer.step = step
 rec = simulate(sc, ctrl, plant)
