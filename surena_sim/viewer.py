@@ -39,7 +39,6 @@ import numpy as np
 
 from surena_sim.errors import SurenaError
 from surena_sim.scenario import Push, Scenario
-from surena_sim.support import controller_support_inset
 
 _LOG = logging.getLogger(__name__)
 
@@ -306,8 +305,7 @@ class ViewerSession:
         duration_s: float | None = None,
         launch: Callable[..., Any] | None = None,
     ) -> None:
-        from surena_sim.controller import build_controller
-        from surena_sim.plants import make_plant, robot_params_for
+        from surena_sim.runner import build_closed_loop
 
         if scenario.sim.plant != "mujoco":
             raise SurenaError(
@@ -318,14 +316,7 @@ class ViewerSession:
             raise SurenaError(f"--duration: must be a positive number of seconds, got {duration_s!r}")
         self.scenario = scenario
         self.duration_s = duration_s
-        robot = robot_params_for(scenario)
-        self.controller = build_controller(scenario.controller.name, scenario.controller.params, robot)
-        self.plant = make_plant(
-            scenario,
-            oracle=bool(getattr(self.controller, "wants_oracle", False)),
-            robot=robot,
-            support_inset=controller_support_inset(self.controller),
-        )
+        self.controller, self.plant = build_closed_loop(scenario)  # as ``run`` builds them
         self._launch = launch
         self._keys: queue.SimpleQueue[int] = queue.SimpleQueue()
         self._pushes: list[KeyPush] = []

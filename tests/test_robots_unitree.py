@@ -199,22 +199,30 @@ def test_arms_weigh_as_part_of_the_flywheel_where_the_joints_cannot_lean_the_tor
         assert plant.wbc.builder.posture_weight[m.jnt_dofadr[j] - 6] == want, m.joint(j).name
 
 
+def _after_a_floor_push(name: str, angle_deg: float, force_n: float, start_s: float, duration_s: float):
+    """``(scenario, controller, plant)`` of a quiet stance on the floor of ``duration_s`` [s] with one 0.05 s
+    push of ``force_n`` [N] at ``angle_deg`` [deg] from ``start_s`` [s], built as ``run`` builds them."""
+    import math
+
+    from surena_sim.runner import build_closed_loop, resolve_scenario
+
+    a = math.radians(angle_deg)
+    force = f"[{force_n * math.cos(a)}, {force_n * math.sin(a)}, 0.0]"
+    push = f"push=[{{start={start_s}, duration=0.05, force={force}}}]"
+    overrides = [f"robot.name={name}", push, f"duration={duration_s}", "sim.allow_short=true"]
+    sc = resolve_scenario("quiet-stance", None, overrides, None)
+    return (sc, *build_closed_loop(sc))
+
+
 @pytest.mark.slow
 def test_h1_brings_its_arms_and_torso_back_after_a_floor_push():
     """The H1 pushed 393 N for 0.05 s at 225 deg on the floor (0.61 of its bound there) swings its arms as
     reaction wheels during the push; held to the trunk's posture, they are back within 0.1 rad of the start
     3 s after it, and the torso within 0.1 rad of upright. (With ``w_posture_upper`` the shoulders stayed at
     their ranges, 2.8 rad out, and the torso leaned 0.29 rad to the end.)"""
-    import math
+    from surena_sim.runner import ALL_COLUMNS, simulate
 
-    from surena_sim.runner import ALL_COLUMNS, build_closed_loop, resolve_scenario, simulate
-
-    a = math.radians(225.0)
-    push = f"push=[{{start=1.0, duration=0.05, force=[{392.8 * math.cos(a)}, {392.8 * math.sin(a)}, 0.0]}}]"
-    sc = resolve_scenario(
-        "quiet-stance", None, ["robot.name=unitree_h1", push, "duration=4.05", "sim.allow_short=true"], None
-    )
-    ctrl, plant = build_closed_loop(sc)
+    sc, ctrl, plant = _after_a_floor_push("unitree_h1", 225.0, 392.8, start_s=1.0, duration_s=4.05)
     rec = simulate(sc, ctrl, plant)
     m, d = plant.model, plant.data
     legs = set(plant.robot_description.leg_joints)
@@ -232,14 +240,9 @@ def _g1_sole_tilts_after_a_side_push(gains_override: dict) -> tuple[float, float
     import dataclasses
     import math
 
-    from surena_sim.runner import build_closed_loop, resolve_scenario, simulate
+    from surena_sim.runner import simulate
 
-    a = math.radians(112.5)
-    push = f"push=[{{start=0.2, duration=0.05, force=[{297.3 * math.cos(a)}, {297.3 * math.sin(a)}, 0.0]}}]"
-    sc = resolve_scenario(
-        "quiet-stance", None, ["robot.name=unitree_g1", push, "duration=0.8", "sim.allow_short=true"], None
-    )
-    ctrl, plant = build_closed_loop(sc)
+    sc, ctrl, plant = _after_a_floor_push("unitree_g1", 112.5, 297.3, start_s=0.2, duration_s=0.8)
     if gains_override:
         plant.wbc.gains = dataclasses.replace(plant.wbc.gains, **gains_override)
     m, d = plant.model, plant.data
