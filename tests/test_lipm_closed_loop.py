@@ -112,16 +112,21 @@ def test_a_diagonal_push_splits_the_disc_and_stays_inside_it():
 @pytest.mark.slow
 def test_after_a_push_near_the_limit_the_cp_comes_back_within_3_s():
     """0.88 of the bound on the floor: the hip strategy leaves the CP near the edge with the flywheel leaning;
-    the default weights bring the CP back (within 2 cm) 3 s after the push. Table I's CP and torque-rate
-    weights (with the CoP weight as small) return the flywheel first and leave the CP on the edge."""
+    the default weights bring the CP back (within 2 cm) 2 s after the push (without the CP-inside rows 4 cm
+    off then, back by 3 s). Table I's CP and torque-rate weights (with the CoP weight as small) return the
+    flywheel first and, without the rows, leave the CP on the edge for 3 s; with them it is back by then."""
     bound = capturability_bound(ROBOT, SUPPORTS["floor"], 0.0, 0.05).max_force_N
+    after = PUSH_START + 0.05
     r = run("floor", (0.88 * bound, 0.0))
     assert r.recovered()
     assert np.abs(r.flywheel_angle[:, 1]).max() > 1.0  # the hip strategy was needed
-    assert cp_error_at(r, PUSH_START + 0.05 + 3.0) < 0.02
+    assert cp_error_at(r, after + 2.0) < 0.02
+    no_rows = run("floor", (0.88 * bound, 0.0), {"cp_inside_margin": None})
+    assert cp_error_at(no_rows, after + 2.0) > 0.03 and cp_error_at(no_rows, after + 3.0) < 0.02
     table_i_weights = {"w_cp": [1.0, 1.0], "w_torque_rate": [3.0, 1.0], "w_cop": [1.0, 1.0]}
-    table_i = run("floor", (0.88 * bound, 0.0), table_i_weights)
-    assert cp_error_at(table_i, PUSH_START + 0.05 + 3.0) > 0.05
+    table_i = run("floor", (0.88 * bound, 0.0), {**table_i_weights, "cp_inside_margin": None})
+    assert cp_error_at(table_i, after + 3.0) > 0.05
+    assert cp_error_at(run("floor", (0.88 * bound, 0.0), table_i_weights), after + 3.0) < 0.02
 
 
 def test_the_residual_rate_is_zero_where_the_flywheel_is_the_model():

@@ -470,3 +470,66 @@ def test_the_plan_follows_the_estimators_model_mass_beyond_the_tolerance():
 def test_model_mass_tolerance_must_be_non_negative():
     with pytest.raises(ControllerError, match="model_mass_tolerance"):
         CpMpcController({"model_mass_tolerance": -0.01}, ROBOT)
+
+
+def _cp_rows_on(ctl, index: int = 0) -> bool:
+    """Whether the last recorded QP of axis ``index`` bounds its CP-inside rows (finite bounds)."""
+    axis = ctl.axes[index]
+    n_rows = 2 * len(axis.qp.cp_inside_knots)
+    data = [qp for axis_index, qp in ctl.recorded_qps if axis_index == index][-1]
+    upper = data.u[-n_rows : -n_rows // 2]
+    return bool(np.all(np.isfinite(upper)) and np.all(np.abs(upper) < 1e19))
+
+
+def test_the_cp_inside_rows_follow_the_push_and_the_support():
+    """On a sole the QPs carry the CP-inside rows, bounded only once a push has been ``cp_inside_after``
+    over (never before the first push, off again with the next); on a point (the rock), in paper mode and
+    with ``cp_inside_margin = None`` there are none."""
+    sole = SupportPolygon.rectangle(np.array([0.0, -0.1]), 0.25, 0.15)
+    push = np.array([300.0, 0.0, 0.0])
+    ctl = CpMpcController({"oracle": True}, ROBOT)
+    ctl.reset(estimate(support=sole))
+    assert all(ax.qp.cp_inside for ax in ctl.axes)
+    ctl.record_qps = True
+    seen = {}
+    for k in range(300):
+        t = 0.01 * k
+        ctl.step(estimate(t=t, support=sole, push=push if 1.5 <= t < 1.55 else None))
+        seen[round(t, 2)] = _cp_rows_on(ctl)
+    # on 0.2 s after the low-passed estimate (0.1 s, peaking near 120 N) is below 20 N, 0.17 s after the push
+    assert not any(v for t, v in seen.items() if t < 1.88) and ctl.params.cp_inside_after == 0.2
+    assert all(v for t, v in seen.items() if t >= 1.94) and ctl.last_diagnostics["cp_inside_slack_m"] >= 0.0
+    ctl.step(estimate(t=3.0, support=sole, push=push))
+    assert not _cp_rows_on(ctl) and ctl.n_failures == 0
+    ctl.reset(estimate(support=ROCK))
+    assert not any(ax.qp.cp_inside for ax in ctl.axes)
+    ctl.reset(estimate(support=sole))
+    assert all(ax.qp.cp_inside for ax in ctl.axes)
+    for params in ({"paper": True}, {"cp_inside_margin": None}):
+        other = CpMpcController(params, ROBOT)
+        other.reset(estimate(support=sole))
+        assert not any(ax.qp.cp_inside for ax in other.axes)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [{"cp_inside_margin": -0.01}, {"cp_inside_stride": 0}, {"w_cp_inside": 0.0}, {"cp_inside_after": 0.0}],
+)
+def test_bad_cp_inside_params_raise_controller_error(params):
+    with pytest.raises(ControllerError):
+        CpMpcController(params, ROBOT)
+
+
+def test_the_cp_inside_rows_leave_an_axis_across_a_beam_alone():
+    """Along a beam (a line support) the CP-inside rows bound the CP after a push; across it, where the
+    usable support spans less than four margins, they do not (as on a point, the CoP cannot fetch the CP)."""
+    beam = SupportPolygon.from_points(np.array([[-0.125, -0.1], [0.125, -0.1]]))
+    ctl = CpMpcController({"oracle": True}, ROBOT)
+    ctl.reset(estimate(support=beam))
+    ctl.record_qps = True
+    push = np.array([200.0, 50.0, 0.0])
+    for k in range(250):
+        t = 0.01 * k
+        ctl.step(estimate(t=t, support=beam, push=push if 1.5 <= t < 1.55 else None))
+    assert all(ax.qp.cp_inside for ax in ctl.axes)
+    assert _cp_rows_on(ctl, 0) and not _cp_rows_on(ctl, 1)

@@ -69,16 +69,17 @@ def random_states(rng, n, half_width=0.0):
 
 
 @pytest.mark.parametrize(
-    ("params", "bounds"),
+    ("params", "bounds", "cp_inside"),
     [
-        ({}, (-0.125, 0.125)),
-        ({}, (0.0, 0.0)),
-        ({"paper": True}, (-0.125, 0.125)),
-        ({"paper": True}, (0.0, 0.0)),
+        ({}, (-0.125, 0.125), None),
+        ({}, (-0.125, 0.125), (-0.115, 0.115)),
+        ({}, (0.0, 0.0), None),
+        ({"paper": True}, (-0.125, 0.125), None),
+        ({"paper": True}, (0.0, 0.0), None),
     ],
-    ids=["default-foot", "default-point", "paper-foot", "paper-point"],
+    ids=["default-foot", "default-foot-cp-inside", "default-point", "paper-foot", "paper-point"],
 )
-def test_proxqp_kkt_and_daqp_agree(params, bounds):
+def test_proxqp_kkt_and_daqp_agree(params, bounds, cp_inside):
     ctl = CpMpcController(params, ROBOT)
     axis = ctl.axes[0]
     ws = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in)
@@ -89,7 +90,7 @@ def test_proxqp_kkt_and_daqp_agree(params, bounds):
     for x0 in random_states(rng, n_states, bounds[1]):
         x0 = x0[: axis.model.n_states]
         x0[2] = np.clip(x0[2], *bounds)
-        d = axis.qp.build(x0, 0.0, bounds)
+        d = axis.qp.build(x0, 0.0, bounds, cp_inside_bounds=cp_inside)
         res = ws.solve(d)
         assert res.ok, res.status
         if res.fallback != "none":
@@ -300,3 +301,57 @@ def test_return_room_lets_a_lean_past_its_bound_start_back_at_once():
 def test_return_room_must_be_positive():
     with pytest.raises(ControllerError, match="flywheel_return_room"):
         CpMpcController({"flywheel_return_room": 0.0}, ROBOT)
+
+
+def _plan_from_a_lean_with_the_cp_near_the_edge(cp_inside):
+    """The CP 2 mm inside the usable front edge after a push, the CoP on that edge, the flywheel leaning
+    1 rad forward and turning back (-2 N m s): the state the Unitree H1 reached on the floor (67.5 deg)."""
+    axis = CpMpcController({}, ROBOT).axes[0]
+    assert axis.qp.cp_inside  # the default QP carries the rows (off unless bounds are given)
+    x0 = np.array([0.105, 0.113, 0.115, 0.0, 0.0, -2.0, 1.0])  # c, xi, p, tau, f, H, theta
+    lo, hi = -0.115, 0.115
+    data = axis.qp.build(
+        x0,
+        0.0,
+        (lo, hi),
+        torque_Nm=190.0,
+        angle_rad=(1.46, 1.46),
+        terminal_cop_bounds=(lo + 0.02, hi - 0.02),
+        cp_inside_bounds=cp_inside,
+    )
+    result = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in).solve(data)
+    assert result.ok
+    return x0, axis.qp.unscale(result.z, x0)
+
+
+def test_the_cp_inside_rows_keep_a_returning_plan_from_taking_the_cp_out():
+    """Without the rows the plan returns the torso first and takes the CP past the CoP's reach (the flywheel
+    to fetch it later); with them (1 cm inside) it never lets the CP further out than it is: the slack is
+    the excursion it starts with, and it turns further into the lean at once to bring the CP in."""
+    x0, free = _plan_from_a_lean_with_the_cp_near_the_edge(None)
+    assert free.states[:, 1].max() > 0.115 + 1e-3 and abs(free.cp_inside_slack_m) < 1e-9
+    x0, kept = _plan_from_a_lean_with_the_cp_near_the_edge((-0.105, 0.105))
+    assert kept.states[:, 1].max() <= x0[1] + 1e-6
+    knots = CpMpcController({}, ROBOT).axes[0].qp.cp_inside_knots
+    assert len(knots) == 15 and knots[-1] == len(kept.states) - 1
+    assert kept.cp_inside_slack_m == pytest.approx(kept.states[knots, 1].max() - 0.105, abs=1e-6)
+    assert kept.states[0, 3] > free.states[0, 3] + 10.0  # the hip strategy fetches the CP first
+    assert kept.states[-1, 1] <= 0.095 + 1e-4
+
+
+def test_cp_inside_rows_off_give_the_plan_without_them():
+    """Rows built but off (``cp_inside_bounds=None``) are the QP without rows: the same plan."""
+    with_rows = CpMpcController({}, ROBOT).axes[0]
+    without = CpMpcController({"cp_inside_margin": None}, ROBOT).axes[0]
+    assert with_rows.qp.cp_inside and not without.qp.cp_inside
+    assert with_rows.qp.n_z == without.qp.n_z + 1
+    rng = np.random.default_rng(3)
+    for x0 in random_states(rng, 5, 0.125):
+        x0[2] = np.clip(x0[2], -0.125, 0.125)
+        plans = []
+        for axis in (with_rows, without):
+            d = axis.qp.build(x0, 0.0, (-0.125, 0.125))
+            res = ProxQpWorkspace(axis.qp.n_z, axis.qp.n_eq, axis.qp.n_in).solve(d)
+            assert res.ok
+            plans.append(axis.qp.unscale(res.z, x0))
+        np.testing.assert_allclose(plans[0].states, plans[1].states, atol=1e-5)

@@ -289,3 +289,21 @@ def test_g1_unloaded_sole_stays_level_with_its_joint_friction_compensated():
     assert right < 0.01, right  # 0.002 measured (the loaded left sole's edge: 0.009 either way)
     _, right_off = _g1_sole_tilts_after_a_side_push({"friction_comp_speed_radps": 1e12})
     assert right_off > 0.03, right_off
+
+
+@pytest.mark.slow
+def test_h1_brings_its_cp_back_from_the_sole_edge_after_a_deep_bow():
+    """The H1 pushed 620 N for 0.05 s at 67.5 deg on the floor (0.64 of its bound there) bows 0.6 rad forward.
+    Without the MPC's CP-inside rows the torso's return took the CP to the soles' front edge, where it stayed
+    (0.078 m off at the end of this run, the CoP at its limit, the torso 0.23 rad over); with them the CP and
+    the torso are back 3.5 s after the push, the measured CoP inside the footprint throughout."""
+    from surena_sim.runner import ALL_COLUMNS, simulate, summarize
+
+    sc, ctrl, plant = _after_a_floor_push("unitree_h1", 67.5, 620.0, start_s=1.0, duration_s=4.55)
+    assert ctrl.params.cp_inside_margin == 0.01
+    rec = simulate(sc, ctrl, plant)
+    summary = summarize(sc, sc.controller.name, plant.name, rec)  # fills the support and CP-error columns
+    col = {name: rec.table[:, ALL_COLUMNS.index(name)] for name in ALL_COLUMNS}
+    assert summary["max_torso_tilt_rad"] > 0.6  # the deep bow
+    assert summary["final_cp_error_m"] < 0.02 and col["torso_tilt_rad"][-1] < 0.1
+    assert np.nanmax(col["cop_outside_m"]) <= 1e-9

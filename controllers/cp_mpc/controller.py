@@ -95,6 +95,8 @@ PUSH_EVENT_GAP_S = 0.1
 """A push estimate below ``push_resolve_threshold`` for this long ends a push event, in [s]."""
 PUSH_OVER_FILTER_S = 0.1
 """Time constant of :class:`PushOver`'s low-pass of the push estimate, in [s]."""
+CP_INSIDE_MIN_SPAN = 4.0
+"""The CP-inside rows bound an axis whose usable support spans at least this many ``cp_inside_margin``."""
 PAPER_W_CP = (1.0, 1.0)
 PAPER_W_TORQUE_RATE = (3.0, 1.0)
 """Table I's CP and torque-rate weights (``alpha_1 / alpha_5``, ``alpha_2 / alpha_6``), SI."""
@@ -301,6 +303,21 @@ class CpMpcParams:
             edge). A CP captured on the edge with the flywheel at its angle limit is stuck: the CoP cannot
             drive it back and returning the flywheel pushes it out; ending the horizon inside costs almost
             nothing now (``exp(-omega T)`` of the margin) and keeps the way back open. Not in paper mode.
+        cp_inside_margin: once a push is over (:class:`PushOver`: ``cp_inside_after`` seconds quiet), the plan
+            keeps the CP this far inside the usable support at every ``cp_inside_stride``-th knot (soft: one
+            slack per axis, the largest excursion, weight ``w_cp_inside``), in [m], on each axis whose usable
+            support spans at least ``CP_INSIDE_MIN_SPAN`` (4) margins; ``None``: no such rows. The return of
+            the upper body moves the CMP back, and a plan that let the CP out past the CoP's reach to bring
+            the torso up sooner, counting on the flywheel to fetch it, left it parked on the edge: the Unitree
+            H1 after a 675 N floor push at 67.5 deg stood with the CP 0.077 m out (the CoP at its 0.076 m
+            limit, realised 1.6 mm short of the plan's) while the plan, re-solved, put the CP's return at the
+            end of its horizon behind the torso's; with the rows its floor map's min / mean went 0.640 / 0.806
+            -> 0.680 / 0.835 (``docs/sweeps/2026-12-25-cp-inside``). Not across a beam nor on a point (there
+            the CoP cannot drive the CP back, and the rows made the lipm plant's beam hold it with the
+            flywheel alone: 1.35 rad of roll for a 100 N push), not in paper mode.
+        cp_inside_stride: see ``cp_inside_margin`` (>= 1).
+        cp_inside_after: see ``cp_inside_margin``, in [s] (> 0).
+        w_cp_inside: weight of the CP-inside slack, in [1/m] and [1/m^2].
         w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2]; default ``DEFAULT_W_CP`` (1e6), with
             ``paper = true`` Table I's 1.
         w_torque_rate: ``Hddot`` weight ``alpha_2 / alpha_6``, in [1/(N m/s)^2]; unset:
@@ -383,6 +400,10 @@ class CpMpcParams:
     model_mass_tolerance: float | None = None
     flywheel_angle_stride: int = 2
     terminal_cop_margin: float = 0.02
+    cp_inside_margin: float | None = 0.01
+    cp_inside_stride: int = 2
+    cp_inside_after: float = 0.2
+    w_cp_inside: float = 1e10
     w_cp: tuple[float, float] | None = None
     w_torque_rate: tuple[float, float] | None = None
     w_torque_rate_return: tuple[float, float] | None = (0.01, 0.001)
@@ -508,6 +529,10 @@ class CpMpcParams:
             raise ValueError(f"model_mass_tolerance must be >= 0, got {self.model_mass_tolerance}")
         if self.flywheel_angle_stride < 1:
             raise ValueError(f"flywheel_angle_stride must be >= 1, got {self.flywheel_angle_stride}")
+        if self.cp_inside_margin is not None and not self.cp_inside_margin >= 0:
+            raise ValueError(f"cp_inside_margin must be >= 0, got {self.cp_inside_margin}")
+        if self.cp_inside_stride < 1 or not self.w_cp_inside > 0 or not self.cp_inside_after > 0:
+            raise ValueError("cp_inside_stride must be >= 1, w_cp_inside and cp_inside_after > 0")
         if self.eps_abs <= 0 or self.max_iter < 1:
             raise ValueError("eps_abs must be > 0 and max_iter >= 1")
 
@@ -581,6 +606,9 @@ class CpMpcController(BalanceController):
         self.built_robot = robot
         self._point_support = False
         self._returning = False
+        #: whether the QPs carry the CP-inside rows (``cp_inside_margin``; never in paper mode)
+        self._cp_inside_rows = p.cp_inside_margin is not None and not p.paper
+        self._push_quiet = False
         self.n_model_updates = 0
         self.normal_force_N = robot.weight_N
         self.estimator = PushEstimator(robot.mass_kg, robot.gravity_mps2, p.push_filter)
@@ -592,6 +620,7 @@ class CpMpcController(BalanceController):
         self._split_cache: dict[tuple[int, bytes], float] = {}
         self.push_event = PushEvent(p.push_resolve_threshold)
         self.push_over = PushOver(p.push_resolve_threshold, p.return_after)
+        self.push_quiet = PushOver(p.push_resolve_threshold, p.cp_inside_after)
         self._axis_torque, self._axis_angle = self._axis_limits(None)
         self.axes: list[_AxisSolver] = self._make_axes(point=False)
         self.record_qps = False
@@ -632,6 +661,7 @@ class CpMpcController(BalanceController):
                 cop=0.0 if p.paper else p.w_cop[i],
                 terminal=p.w_terminal,
                 angle_slack=p.w_angle_slack,
+                cp_inside_slack=p.w_cp_inside,
             )
             limits = AxisLimits(
                 torque_Nm=self._axis_torque[i],
@@ -645,6 +675,7 @@ class CpMpcController(BalanceController):
                 reference_step_s=p.step,
                 angle_stride=p.flywheel_angle_stride,
                 return_room_rad=p.flywheel_return_room,
+                cp_inside_stride=p.cp_inside_stride if self._cp_inside_rows and not point else 0,
             )
             workspace = ProxQpWorkspace(qp.n_z, qp.n_eq, qp.n_in, eps_abs=p.eps_abs, max_iter=p.max_iter)
             axes.append(_AxisSolver(i, model, prediction, qp, workspace))
@@ -739,6 +770,7 @@ class CpMpcController(BalanceController):
         p: CpMpcParams = self.params
         self._point_support = estimate.support.kind == "point"
         self._returning = False
+        self._push_quiet = False
         feet = sum(bool(w.in_contact) for w in estimate.foot_wrenches.values())
         double = p.support_margin if p.support_margin_double is None else p.support_margin_double
         self.usable_support.set_margin(double if feet >= 2 else p.support_margin)
@@ -751,10 +783,12 @@ class CpMpcController(BalanceController):
             momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes)
             or angle != tuple(ax.qp.weights.flywheel_angle for ax in self.axes)
             or torque_rate != tuple(ax.qp.weights.torque_rate for ax in self.axes)
+            or any(ax.qp.cp_inside != (self._cp_inside_rows and not self._point_support) for ax in self.axes)
         ):
             self.axes = self._make_axes(point=self._point_support)
         self.push_event.reset()
         self.push_over.reset()
+        self.push_quiet.reset()
         self.estimator.reset(estimate)
         self._cop = self.usable_support(estimate.support).closest_point(np.asarray(estimate.cop_in_world)[:2])
         for ax in self.axes:
@@ -775,6 +809,8 @@ class CpMpcController(BalanceController):
         self.push_event.update(t, force)
         if self._point_support and p.w_torque_rate_return is not None and not p.paper:
             self._follow_return(t, force)
+        elif self._cp_inside_rows and not self._point_support:
+            self._push_quiet = self.push_quiet.update(t, force)
         due = t - self._t_solve >= p.resolve_period - 1e-9
         if not due and self.resolve_on_push:
             due = bool(np.max(np.abs(force[:2] - self._force_at_solve[:2])) > p.push_resolve_threshold)
@@ -845,7 +881,10 @@ class CpMpcController(BalanceController):
             self._update_split(estimate, support)
         margin = self.params.flywheel_angle_margin
         inward = np.minimum(0.0 if self.params.paper else self.params.terminal_cop_margin, 0.25 * (hi - lo))
-        total_us, iters, slack, angle_slack, status = 0.0, 0, 0.0, 0.0, 0
+        cp_margin = self.params.cp_inside_margin
+        # the CP-inside rows of an axis whose usable support spans at least 4 margins (not across a beam)
+        cp_rows = self._push_quiet and cp_margin is not None
+        total_us, iters, slack, angle_slack, cp_slack, status = 0.0, 0, 0.0, 0.0, 0.0, 0
         caps = self._room_caps(estimate, margin)
         for ax in self.axes:
             i = ax.index
@@ -862,6 +901,11 @@ class CpMpcController(BalanceController):
                 terminal_cop_bounds=(float(lo[i] + inward[i]), float(hi[i] - inward[i])),
                 theta_offset=self._theta_offset(estimate, ax, x0),
                 room_cap_rad=None if caps is None else caps[i],
+                cp_inside_bounds=(
+                    (float(lo[i] + cp_margin), float(hi[i] - cp_margin))
+                    if cp_rows and hi[i] - lo[i] >= CP_INSIDE_MIN_SPAN * cp_margin
+                    else None
+                ),
             )
             if self.record_qps:
                 self.recorded_qps.append((i, data))
@@ -892,6 +936,7 @@ class CpMpcController(BalanceController):
             ax.knots_tau = np.concatenate([[x0[3]], plan.states[:, 3]])
             slack = max(slack, float(np.max(np.abs(plan.terminal_slack))))
             angle_slack = max(angle_slack, plan.angle_slack_rad)
+            cp_slack = max(cp_slack, plan.cp_inside_slack_m)
         self._t_solve = t
         self._force_at_solve = force.copy()
         self.n_solves += 1
@@ -904,6 +949,7 @@ class CpMpcController(BalanceController):
             "iterations": float(iters),
             "slack": slack,
             "angle_slack_rad": angle_slack,
+            "cp_inside_slack_m": cp_slack,
             "slack_used": float(slack_used),
             "status": float(status),
             "cold_fallbacks": float(self.n_cold_fallbacks),

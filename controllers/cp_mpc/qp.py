@@ -57,6 +57,8 @@ class AxisWeights:
             makes the CoP path unique where the Table I cost leaves it (almost) free.
         terminal: terminal-condition slack ``w_term`` (per unit of the condition squared).
         angle_slack: flywheel-angle slack ``w_sig``, in [1/rad] and [1/rad^2].
+        cp_inside_slack: slack of the CP-inside rows (:class:`AxisQp` ``cp_inside_stride``), in [1/m] and
+            [1/m^2].
 
     """
 
@@ -69,6 +71,7 @@ class AxisWeights:
     cop: float = 0.0
     terminal: float = 1e9
     angle_slack: float = 1e9
+    cp_inside_slack: float = 1e10
 
 
 @dataclass(frozen=True)
@@ -142,6 +145,7 @@ class AxisPlan:
         states: predicted ``x_1 .. x_N``, shape ``(N, n)`` (SI).
         terminal_slack: terminal-condition slack, shape ``(n_term,)`` (units of each condition).
         angle_slack_rad: flywheel-angle slack ``sigma``, in [rad] (0 without flywheel states).
+        cp_inside_slack_m: CP-inside slack, in [m] (0 without those rows or with them off).
 
     """
 
@@ -149,6 +153,7 @@ class AxisPlan:
     states: np.ndarray
     terminal_slack: np.ndarray
     angle_slack_rad: float
+    cp_inside_slack_m: float = 0.0
 
 
 class AxisQp:
@@ -165,6 +170,9 @@ class AxisQp:
         angle_stride: bound the flywheel angle at every ``angle_stride``-th knot only (fewer rows).
         return_room_rad: an angle near or past its bound is bounded at ``|theta_0|`` plus this, within
             the physical lean :meth:`build` is given, in [rad].
+        cp_inside_stride: with ``n > 0``, rows that keep the CP inside the bounds :meth:`build` is given
+            (``cp_inside_bounds``) at every ``n``-th knot counted back from the last, softened by one slack
+            ``sigma_cp >= 0`` (the largest excursion, weight ``weights.cp_inside_slack``); 0: no rows.
         objective_scale: factor on the scaled objective (after the unit-diagonal scaling); smaller values
             keep the multipliers of nearly active constraints small, which ProxQP's augmented Lagrangian
             needs near the edge of capturability (1e-2: a few warm iterations; thousands at 1 near the edge).
@@ -181,6 +189,7 @@ class AxisQp:
         objective_scale: float = 1e-2,
         angle_stride: int = 1,
         return_room_rad: float = MIN_ANGLE_ROOM_RAD,
+        cp_inside_stride: int = 0,
     ) -> None:
         if terminal not in TERMINALS:
             raise ValueError(f"terminal must be one of {TERMINALS}, got {terminal!r}")
@@ -219,7 +228,11 @@ class AxisQp:
         n_term = len(rows)
         self.n_term = n_term
         n_u = N * m
-        n_z = n_u + n_term + (1 if self.flywheel else 0)
+        self.cp_inside = cp_inside_stride > 0
+        # slack variables after the terminal slacks: sigma (flywheel angle), then sigma_cp (CP inside)
+        self._i_sigma = n_u + n_term if self.flywheel else None
+        self._i_sigma_cp = n_u + n_term + int(self.flywheel) if self.cp_inside else None
+        n_z = n_u + n_term + int(self.flywheel) + int(self.cp_inside)
         self.n_u, self.n_z = n_u, n_z
 
         # cost in SI: 1/2 z' Hs z + g' z  (H = 2 * the quadratic form)
@@ -255,9 +268,12 @@ class AxisQp:
         H_si[:n_u, :n_u] = Huu
         H_si[n_u : n_u + n_term, n_u : n_u + n_term] = 2.0 * weights.terminal * np.eye(n_term)
         g_lin = np.zeros(n_z)
-        if self.flywheel:
-            H_si[-1, -1] = 2.0 * weights.angle_slack
-            g_lin[-1] = weights.angle_slack
+        if self._i_sigma is not None:
+            H_si[self._i_sigma, self._i_sigma] = 2.0 * weights.angle_slack
+            g_lin[self._i_sigma] = weights.angle_slack
+        if self._i_sigma_cp is not None:
+            H_si[self._i_sigma_cp, self._i_sigma_cp] = 2.0 * weights.cp_inside_slack
+            g_lin[self._i_sigma_cp] = weights.cp_inside_slack
         self._g_x = 2.0 * (G.T * Qbar) @ Phi + 2.0 * (M.T * rbar) @ L  # g_w = g_x x0 - g_r xi_ref
         xi_sel = np.zeros(N * n)
         xi_sel[pr.rows(XI)] = 1.0
@@ -283,8 +299,20 @@ class AxisQp:
             self._phi_theta = Phi[pr.rows(THETA)][self._theta_knots]
             # a per-knot angle offset d (build's theta_offset) adds 2 G_theta' (q_theta d) to the gradient
             self._g_theta = 2.0 * G[pr.rows(THETA)].T * (rho * weights.flywheel_angle)
-            upper = np.hstack([Gt, np.zeros((nk, n_term)), -np.ones((nk, 1))])
-            lower = np.hstack([Gt, np.zeros((nk, n_term)), np.ones((nk, 1))])
+            upper = np.zeros((nk, n_z))
+            upper[:, :n_u] = Gt
+            lower = upper.copy()
+            upper[:, self._i_sigma], lower[:, self._i_sigma] = -1.0, 1.0
+            blocks += [upper, lower]
+        if self.cp_inside:
+            # the CP at every ``cp_inside_stride``-th knot, counted back from the last one
+            self._cp_knots = np.arange(N - 1, -1, -cp_inside_stride)[::-1]
+            nc = len(self._cp_knots)
+            self._phi_cp = Phi[pr.rows(XI)][self._cp_knots]
+            upper = np.zeros((nc, n_z))
+            upper[:, :n_u] = G[pr.rows(XI)][self._cp_knots]
+            lower = upper.copy()
+            upper[:, self._i_sigma_cp], lower[:, self._i_sigma_cp] = -1.0, 1.0
             blocks += [upper, lower]
         C_si = np.vstack(blocks)
 
@@ -303,9 +331,15 @@ class AxisQp:
         self._C = C_s / self._c_norm[:, None]
         self._l_box0 = np.full(n_z, -INF)
         self._u_box0 = np.full(n_z, INF)
-        if self.flywheel:
-            self._l_box0[-1] = 0.0  # sigma >= 0
+        for i in (self._i_sigma, self._i_sigma_cp):
+            if i is not None:
+                self._l_box0[i] = 0.0  # sigma, sigma_cp >= 0
         self.n_eq, self.n_in = self._A.shape[0], self._C.shape[0]
+
+    @property
+    def cp_inside_knots(self) -> np.ndarray:
+        """Indices into the plan's knots ``x_1 .. x_N`` of the CP-inside rows, shape ``(k,)`` (or none)."""
+        return self._cp_knots if self.cp_inside else np.zeros(0, dtype=int)
 
     @property
     def hessian(self) -> np.ndarray:
@@ -322,6 +356,7 @@ class AxisQp:
         terminal_cop_bounds: tuple[float, float] | None = None,
         theta_offset: np.ndarray | None = None,
         room_cap_rad: tuple[float, float] | None = None,
+        cp_inside_bounds: tuple[float, float] | None = None,
     ) -> QpData:
         """Return the scaled QP for the initial state ``x0``.
 
@@ -338,6 +373,8 @@ class AxisQp:
         An angle already near or past its bound is bounded at ``|theta_0|`` plus ``return_room_rad`` (at
         least 1 mrad), but never past ``room_cap_rad`` ``(below, above)`` [rad] (the physical lean left to
         this axis, where the bound is a split of it; ``None``: no room beyond 1 mrad).
+        ``cp_inside_bounds`` ``(lo, hi)`` [m]: the CP-inside rows' bounds (built with ``cp_inside_stride``);
+        ``None``: the rows are off for this solve (their slack then stays 0).
         """
         g = self._g_lin.copy()
         g[: self.n_u] += self._g_x @ x0 - self._g_r * xi_ref
@@ -355,6 +392,7 @@ class AxisQp:
         l_box[1 : self.n_u : 2], u_box[1 : self.n_u : 2] = -tmax, tmax
         l_box[: self.n_u] /= self.D[: self.n_u]
         u_box[: self.n_u] /= self.D[: self.n_u]
+        l_rows, u_rows = [], []
         if self.flywheel:
             fth = self._phi_theta @ x0
             if theta_offset is not None:
@@ -373,8 +411,19 @@ class AxisQp:
             above = max(above, theta0 + MIN_ANGLE_ROOM_RAD, min(theta0 + room, cap_above))
             below = max(below, -theta0 + MIN_ANGLE_ROOM_RAD, min(-theta0 + room, cap_below))
             nk = len(fth)
-            l_si = np.concatenate([np.full(nk, -INF), -below - fth])
-            u_si = np.concatenate([above - fth, np.full(nk, INF)])
+            l_rows += [np.full(nk, -INF), -below - fth]
+            u_rows += [above - fth, np.full(nk, INF)]
+        if self.cp_inside:
+            nc = len(self._cp_knots)
+            if cp_inside_bounds is None:
+                l_rows += [np.full(2 * nc, -INF)]
+                u_rows += [np.full(2 * nc, INF)]
+            else:
+                fxi = self._phi_cp @ x0
+                l_rows += [np.full(nc, -INF), float(cp_inside_bounds[0]) - fxi]
+                u_rows += [float(cp_inside_bounds[1]) - fxi, np.full(nc, INF)]
+        if l_rows:
+            l_si, u_si = np.concatenate(l_rows), np.concatenate(u_rows)
             finite_l, finite_u = np.abs(l_si) < INF, np.abs(u_si) < INF
             l = np.where(finite_l, l_si / self._c_norm, -INF)  # noqa: E741
             u = np.where(finite_u, u_si / self._c_norm, INF)
@@ -389,8 +438,11 @@ class AxisQp:
         U = self._M @ z[: self.n_u] + self._L @ x0
         X = pr.phi @ x0 + pr.gamma @ U
         slack = z[self.n_u : self.n_u + self.n_term]
-        sigma = float(z[-1]) if self.flywheel else 0.0
-        return AxisPlan(U.reshape(pr.n_steps, N_INPUTS), X.reshape(pr.n_steps, pr.n_states), slack, sigma)
+        sigma = float(z[self._i_sigma]) if self._i_sigma is not None else 0.0
+        sigma_cp = float(z[self._i_sigma_cp]) if self._i_sigma_cp is not None else 0.0
+        return AxisPlan(
+            U.reshape(pr.n_steps, N_INPUTS), X.reshape(pr.n_steps, pr.n_states), slack, sigma, sigma_cp
+        )
 
 
 @dataclass(frozen=True)
