@@ -316,7 +316,9 @@ class CpMpcParams:
             the CoP cannot drive the CP back, and the rows made the lipm plant's beam hold it with the
             flywheel alone: 1.35 rad of roll for a 100 N push), not in paper mode.
         cp_inside_stride: see ``cp_inside_margin`` (>= 1).
-        cp_inside_after: see ``cp_inside_margin``, in [s] (> 0).
+        cp_inside_after: see ``cp_inside_margin``, in [s] (> 0); longer than the run (``--set
+            controller.params.cp_inside_after=1e9``) leaves the rows off from a scenario file or the command
+            line, where ``None`` cannot be written.
         w_cp_inside: weight of the CP-inside slack, in [1/m] and [1/m^2].
         w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2]; default ``DEFAULT_W_CP`` (1e6), with
             ``paper = true`` Table I's 1.
