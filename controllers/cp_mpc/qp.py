@@ -1,16 +1,19 @@
 """The condensed per-axis QP of the capture-point MPC: typed data, building, scaling, solving (ProxQP).
 
-Decision variables (SI, before scaling): ``z = [w, s, sigma]`` with the knots ``w = [w_1 .. w_N]``,
-``w_k = [p_k, tau_k]`` the planned CoP and torque at the end of step ``k - 1`` (the inputs follow as
-``u_k = [pdot_k, taudot_k] = (w_{k+1} - w_k) / T_k``), ``s`` one slack per terminal condition and
-``sigma >= 0`` one slack on the flywheel-angle bound (only with the flywheel states). The problem::
+Decision variables (SI, before scaling): ``z = [w, s, sigma, sigma_cp]`` with the knots ``w = [w_1 ..
+w_N]``, ``w_k = [p_k, tau_k]`` the planned CoP and torque at the end of step ``k - 1`` (the inputs follow as
+``u_k = [pdot_k, taudot_k] = (w_{k+1} - w_k) / T_k``), ``s`` one slack per terminal condition,
+``sigma >= 0`` one slack on the flywheel-angle bound (only with the flywheel states) and ``sigma_cp >= 0`` one
+on the CP-inside rows (only where built, ``cp_inside_stride``). The problem::
 
     min   sum_k rho_k [ a_cp (xi_{k+1} - xi_ref)^2 + a_p (p_{k+1} - xi_ref)^2 + a_tau tau_{k+1}^2
                         + a_theta theta_{k+1}^2 + a_H H_{k+1}^2
                         + a_pdot pdot_k^2 + a_taudot taudot_k^2 ]  +  w_term |s|^2  +  w_sig (sigma + sigma^2)
+                        + w_cp (sigma_cp + sigma_cp^2)
     s.t.  E x_N + s = t(xi_ref)                               terminal conditions, softened by s
           lo <= p_k <= hi,  |tau_k| <= tau_max                 k = 1..N (hard: always feasible)
           |theta_k| <= theta_max + sigma,  sigma >= 0           k = 1..N (flywheel states only)
+          lo_cp - sigma_cp <= xi_k <= hi_cp + sigma_cp          every stride-th k (when bounded for the solve)
 
 with ``rho_k = T_k / T_ref`` (the paper's sum over uniform steps, generalised to non-uniform ones). The
 slacks make the QP feasible for any state; with large weights they are zero whenever the hard version is
