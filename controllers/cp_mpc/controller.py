@@ -677,11 +677,15 @@ class CpMpcController(BalanceController):
                 reference_step_s=p.step,
                 angle_stride=p.flywheel_angle_stride,
                 return_room_rad=p.flywheel_return_room,
-                cp_inside_stride=p.cp_inside_stride if self._cp_inside_rows and not point else 0,
+                cp_inside_stride=p.cp_inside_stride if self._cp_inside_rows_on(point) else 0,
             )
             workspace = ProxQpWorkspace(qp.n_z, qp.n_eq, qp.n_in, eps_abs=p.eps_abs, max_iter=p.max_iter)
             axes.append(_AxisSolver(i, model, prediction, qp, workspace))
         return axes
+
+    def _cp_inside_rows_on(self, point: bool) -> bool:
+        """Whether the QPs carry the CP-inside rows on this support kind (never on a point)."""
+        return self._cp_inside_rows and not point
 
     def _use_robot(self, robot: RobotParams) -> None:
         """Plan with the reduced model ``robot`` from now on (the plans so far kept; warm starts lost)."""
@@ -785,7 +789,7 @@ class CpMpcController(BalanceController):
             momentum != tuple(ax.qp.weights.flywheel_momentum for ax in self.axes)
             or angle != tuple(ax.qp.weights.flywheel_angle for ax in self.axes)
             or torque_rate != tuple(ax.qp.weights.torque_rate for ax in self.axes)
-            or any(ax.qp.cp_inside != (self._cp_inside_rows and not self._point_support) for ax in self.axes)
+            or any(ax.qp.cp_inside != self._cp_inside_rows_on(self._point_support) for ax in self.axes)
         ):
             self.axes = self._make_axes(point=self._point_support)
         self.push_event.reset()
@@ -811,7 +815,7 @@ class CpMpcController(BalanceController):
         self.push_event.update(t, force)
         if self._point_support and p.w_torque_rate_return is not None and not p.paper:
             self._follow_return(t, force)
-        elif self._cp_inside_rows and not self._point_support:
+        elif self.axes[0].qp.cp_inside:
             self._push_quiet = self.push_quiet.update(t, force)
         due = t - self._t_solve >= p.resolve_period - 1e-9
         if not due and self.resolve_on_push:
