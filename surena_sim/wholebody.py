@@ -174,6 +174,17 @@ class WholeBodyGains:
         knee_min_flex_single_rad: the same on one foot, for the stance knee (0 by default: kept bent, the
             250 N sideways push on the rock swung the legs into each other).
         limit_horizon_s: the joint-limit rows bound ``qdd`` so that ``q + v T + qdd T^2 / 2`` stays in range.
+        hip_pitch_limit_horizon_s: in double support, on a robot whose knees stand less bent than
+            ``knee_min_flex_rad`` (their floor is then the standing posture, next to the straight leg's
+            singularity: :func:`surena_sim.plants.mujoco.knee_stands_straighter`), the hip pitch joints'
+            joint-limit rows use this horizon ``T``, in [s] (``None``: ``limit_horizon_s``). Far from its
+            range a row's bound is ``2 (limit - q - v T) / T^2`` clipped to ``limit_qdd_max``, so ``T`` also
+            bounds how fast the hip strategy may swing the torso: with 0.1 s the Unitree G1 (straight knees
+            in its ``stand``) bowed at 6 rad/s in a 0.1 s forward push at the CoM, drove its knees onto their
+            stops, the knee rows bent them at once and the soles lost their load (lost at 13.11 N s); with
+            0.2 s (about 120-150 rad/s^2 of hip pitch at most) 15.9 N s is recovered. Robots standing on
+            bent knees (``surena3``, the H1) keep 0.1 s: there it cost ``surena3``'s floor map 0.884 / 0.906
+            -> 0.868 / 0.895 (min / mean) and nothing was gained (``docs/sweeps/2026-12-25-hip-horizon``).
         limit_qdd_max: largest acceleration a joint-limit row may demand, in [rad/s^2].
         friction_margin: the pyramid uses ``friction * friction_margin / sqrt(2)`` (inscribed in the cone).
         fz_max: upper bound on each point's normal force, in [N].
@@ -228,6 +239,7 @@ class WholeBodyGains:
     knee_min_flex_rad: float = 0.15
     knee_min_flex_single_rad: float = 0.0
     limit_horizon_s: float = 0.1
+    hip_pitch_limit_horizon_s: float | None = 0.2
     limit_qdd_max: float = 500.0
     friction_margin: float = 0.9
     fz_max: float = 5000.0
@@ -530,6 +542,8 @@ class WholeBodyQpBuilder:
             get ``gains.w_posture_leg_yaw``), shape ``(nv - 6,)``; ``None``: none.
         vertical_dofs: boolean mask over the actuated joints marking every hinge about the vertical in the
             start pose (``gains.w_posture_vertical_lean``), shape ``(nv - 6,)``; ``None``: none.
+        limit_horizon_s: the joint-limit rows' horizon per actuated joint, shape ``(nv - 6,)`` in [s]
+            (``None``: ``gains.limit_horizon_s`` for every joint).
 
     """
 
@@ -547,6 +561,7 @@ class WholeBodyQpBuilder:
         swing_floor_z_m: float = 0.0,
         leg_yaw_dofs: np.ndarray | None = None,
         vertical_dofs: np.ndarray | None = None,
+        limit_horizon_s: np.ndarray | None = None,
     ) -> None:
         self.nv = nv
         self.swing_floor_z_m = float(swing_floor_z_m)
@@ -562,6 +577,9 @@ class WholeBodyQpBuilder:
         self._q_limits = np.array([self.q_lower, self.q_upper])  # (2, na)
         # clipping is monotone: the clipped bounds stay ordered where the range is
         self._limits_ordered = bool(np.all(self.q_lower <= self.q_upper))
+        self.limit_horizon_s = (
+            np.full(na, gains.limit_horizon_s) if limit_horizon_s is None else limit_horizon_s
+        )
         self.mass = float(mass_kg)
         self.torque_lower = np.asarray(torque_lower, dtype=float)
         self.torque_upper = np.asarray(torque_upper, dtype=float)
@@ -615,6 +633,19 @@ class WholeBodyQpBuilder:
             layout = _Layout(self.nv, contacts, swing_side, self._with_flywheel, self.gains, self.friction)
             self._layouts[key] = layout
         return layout
+
+    @property
+    def limit_horizon_s(self) -> np.ndarray:
+        """The joint-limit rows' horizon ``T`` per actuated joint, shape ``(nv - 6,)`` in [s] (a copy)."""
+        return self._limit_horizon_s.copy()
+
+    @limit_horizon_s.setter
+    def limit_horizon_s(self, horizon_s: np.ndarray) -> None:
+        horizon = np.array(horizon_s, dtype=float).reshape(self.nv - 6)
+        if not np.all(horizon > 0):
+            raise ValueError("the joint-limit horizon must be > 0 for every joint")
+        self._limit_horizon_s = horizon
+        self._limit_gain = 2.0 / (horizon * horizon)  # (nv - 6,) in [1/s^2]
 
     def build(
         self,
@@ -713,11 +744,10 @@ class WholeBodyQpBuilder:
             row += 6 if c.kind == "area" else 5 if c.kind == "line" else 3
 
         # joint limits: q + v T + qdd T^2 / 2 inside the range (bounded demand, lower <= upper always)
-        T = g.limit_horizon_s
-        pred = q[7:] + v[6:] * T
+        pred = q[7:] + v[6:] * self._limit_horizon_s
         bounds = lu[:, na : 2 * na]
         np.subtract(self._q_limits, pred, out=bounds)
-        bounds *= 2.0 / (T * T)
+        bounds *= self._limit_gain
         np.minimum(bounds, g.limit_qdd_max, out=bounds)
         np.maximum(bounds, -g.limit_qdd_max, out=bounds)
         if not self._limits_ordered:
@@ -902,6 +932,8 @@ class WholeBodyLayer:
             shape ``(nv - 6,)`` (``gains.w_posture_vertical_lean``; ``None``: none).
         joint_friction: MuJoCo ``dof_frictionloss`` in Pinocchio's velocity order, shape ``(nv,)`` in [N m]
             (``None`` or zeros: no compensation; see ``WholeBodyGains.friction_comp_speed_radps``).
+        limit_horizon_s: the joint-limit rows' horizon per actuated joint, shape ``(nv - 6,)`` in [s]
+            (``None``: ``gains.limit_horizon_s`` for every joint).
 
     """
 
@@ -924,6 +956,7 @@ class WholeBodyLayer:
         leg_geom_model: mujoco.MjModel | None = None,
         vertical_dofs: np.ndarray | None = None,
         joint_friction: np.ndarray | None = None,
+        limit_horizon_s: np.ndarray | None = None,
     ) -> None:
         self.gains = gains or WholeBodyGains()
         friction_nm = None if joint_friction is None else np.asarray(joint_friction, dtype=float)[6:]
@@ -963,6 +996,7 @@ class WholeBodyLayer:
             flywheel_inertia,
             leg_yaw_dofs=leg_yaw_dofs,
             vertical_dofs=vertical_dofs,
+            limit_horizon_s=limit_horizon_s,
         )
         self.workspace = ProxQpWorkspace()
         self.nv = model.nv

@@ -293,7 +293,8 @@ def test_g1_unloaded_sole_stays_level_with_its_joint_friction_compensated():
 
 @pytest.mark.slow
 def test_h1_brings_its_cp_back_from_the_sole_edge_after_a_deep_bow():
-    """The H1 pushed 620 N for 0.05 s at 67.5 deg on the floor (0.64 of its bound there) bows 0.6 rad forward.
+    """The H1 pushed 620 N for 0.05 s at 67.5 deg on the floor (0.64 of its bound there) bows over 0.5 rad
+    forward (0.6 with the rows' first weight, 1e10).
     Without the MPC's CP-inside rows the torso's return took the CP to the soles' front edge, where it stayed
     (0.078 m off at the end of this run, the CoP at its limit, the torso 0.23 rad over); with them the CP and
     the torso are back 3.5 s after the push, the measured CoP inside the footprint throughout."""
@@ -304,6 +305,71 @@ def test_h1_brings_its_cp_back_from_the_sole_edge_after_a_deep_bow():
     rec = simulate(sc, ctrl, plant)
     summary = summarize(sc, sc.controller.name, plant.name, rec)  # fills the support and CP-error columns
     col = {name: rec.table[:, ALL_COLUMNS.index(name)] for name in ALL_COLUMNS}
-    assert summary["max_torso_tilt_rad"] > 0.6  # the deep bow
+    assert summary["max_torso_tilt_rad"] > 0.5  # the deep bow
     assert summary["final_cp_error_m"] < 0.02 and col["torso_tilt_rad"][-1] < 0.1
     assert np.nanmax(col["cop_outside_m"]) <= 1e-9
+
+
+@pytest.mark.parametrize(
+    ("name", "scenario", "longer"),
+    [
+        ("unitree_g1", "quiet-stance", True),
+        ("unitree_g1", "paper-rock", False),
+        ("unitree_h1", "quiet-stance", False),
+    ],
+)
+def test_hip_pitch_rows_look_further_ahead_where_the_knees_stand_straight(name, scenario, longer):
+    """``WholeBodyGains.hip_pitch_limit_horizon_s`` goes to the two hip pitch hinges (found by name here) in
+    double support on a robot whose knees stand less bent than ``knee_min_flex_rad`` (the G1's ``stand``,
+    read from the start pose); on one foot, and on the H1 (bent knees), every joint keeps
+    ``limit_horizon_s``."""
+    from surena_sim.plants.mujoco import MujocoPlant
+    from surena_sim.scenario import load_scenario
+
+    plant = MujocoPlant(load_scenario(scenario, [f'robot.name="{name}"']))
+    m, robot, g = plant.model, plant.robot_description, plant.wbc.gains
+    knees = [
+        float(plant.scene.initial_qpos[m.joint(robot.leg(s).knee).qposadr[0]]) for s in ("left", "right")
+    ]
+    if scenario == "quiet-stance":  # both feet: both knees stance knees
+        assert (max(knees) < g.knee_min_flex_rad) == (name == "unitree_g1")
+    horizon = np.full(m.nv - 6, g.limit_horizon_s)
+    if longer:
+        hips = [m.joint(robot.leg(s).hip_pitch).dofadr[0] - 6 for s in ("left", "right")]
+        horizon[hips] = g.hip_pitch_limit_horizon_s
+    assert g.hip_pitch_limit_horizon_s > g.limit_horizon_s
+    np.testing.assert_array_equal(plant.wbc.builder.limit_horizon_s, horizon)
+
+
+def _g1_forward_com_push(impulse_ns: float, hip_pitch_horizon: bool) -> dict:
+    """The G1 on the floor pushed forward at the CoM for 0.1 s with ``impulse_ns`` [N s] (the PID bench's
+    push), stopped at a failure; without ``hip_pitch_horizon`` the hip pitch joints' limit rows get the
+    other joints' horizon. Returns the run's summary."""
+    from surena_sim.runner import build_closed_loop, resolve_scenario, simulate, summarize
+
+    push = f"push=[{{start=1.0, duration=0.1, force=[{impulse_ns / 0.1}, 0.0, 0.0]}}]"
+    sc = resolve_scenario("quiet-stance", None, ["robot.name=unitree_g1", push, "duration=6.1"], None)
+    ctrl, plant = build_closed_loop(sc)
+    builder = plant.wbc.builder
+    robot = plant.robot_description
+    hips = [plant.model.joint(robot.leg(s).hip_pitch).dofadr[0] - 6 for s in ("left", "right")]
+    horizon = builder.limit_horizon_s
+    assert np.all(horizon[hips] == plant.wbc.gains.hip_pitch_limit_horizon_s)
+    if not hip_pitch_horizon:
+        horizon[hips] = plant.wbc.gains.limit_horizon_s
+        builder.limit_horizon_s = horizon
+    rec = simulate(sc, ctrl, plant, stop_on_failure=True)
+    return summarize(sc, sc.controller.name, plant.name, rec)
+
+
+@pytest.mark.slow
+def test_g1_survives_the_pid_benchs_forward_push_with_its_hips_looking_further_ahead():
+    """The PID bench's 15 N s forward push at the CoM (0.1 s) on the G1 (floor, both feet): with the hip
+    pitch joints' limit rows looking 0.2 s ahead it is recovered (the torso back within 0.1 rad of upright,
+    the CP at its reference); with 0.1 s, as every other joint, the fast bow drives the straight knees onto
+    their stops and the run is lost during the push (1.14 s measured)."""
+    summary = _g1_forward_com_push(15.0, hip_pitch_horizon=True)
+    assert summary["recovered"], summary["failure"]
+    assert summary["final_cp_error_m"] < 0.02
+    lost = _g1_forward_com_push(15.0, hip_pitch_horizon=False)
+    assert not lost["recovered"] and lost["failure_time_s"] < 1.3, (lost["failure"], lost["failure_time_s"])

@@ -229,6 +229,31 @@ def _build_args(plant: MujocoPlant):
     )
 
 
+@pytest.mark.parametrize(("terrain", "support"), [("floor", "both"), ("rock", "right")])
+def test_joint_limit_rows_look_ahead_each_joints_horizon(terrain: str, support: str) -> None:
+    """The joint-limit rows bound ``qdd`` so that ``q + v T + qdd T^2 / 2`` stays in range, clipped to
+    ``limit_qdd_max``, with ``T`` per joint. ``surena3`` stands on bent knees: every joint gets
+    ``limit_horizon_s``. Then a horizon drawn per joint is set and the bounds checked against that closed
+    form with every joint moving; a horizon <= 0 is refused."""
+    plant = _plant(terrain, support)
+    wbc, na = plant.wbc, plant.model.nv - 6
+    g = wbc.gains
+    np.testing.assert_array_equal(wbc.builder.limit_horizon_s, np.full(na, g.limit_horizon_s))
+    rng = np.random.default_rng(3)
+    horizon = rng.uniform(0.05, 0.3, na)
+    wbc.builder.limit_horizon_s = horizon
+    plant._v[6:] = rng.uniform(-3.0, 3.0, na)
+    problem = wbc.builder.build(*_build_args(plant))[0]
+    q, v = plant._q[7:], plant._v[6:]
+    for limit, row in ((wbc.builder.q_lower, problem.l), (wbc.builder.q_upper, problem.u)):
+        want = np.clip(2.0 * (limit - q - v * horizon) / horizon**2, -g.limit_qdd_max, g.limit_qdd_max)
+        np.testing.assert_allclose(row[na : 2 * na], want, rtol=1e-12, atol=1e-9)
+    assert np.any(np.abs(problem.l[na : 2 * na]) < g.limit_qdd_max)  # not every row clipped
+    horizon[0] = 0.0
+    with pytest.raises(ValueError, match="horizon"):
+        wbc.builder.limit_horizon_s = horizon
+
+
 def test_vertical_hinges_posture_weight_grows_with_the_torso_lean() -> None:
     """``w_posture_vertical_lean`` adds ``w * clip((tilt - a) / (b - a), 0, 1)`` to the posture weight of the
     hinges about the vertical (hip, waist and shoulder yaws on SURENA) and of no other joint; upright, the

@@ -319,7 +319,9 @@ class CpMpcParams:
         cp_inside_after: see ``cp_inside_margin``, in [s] (> 0); longer than the run (``--set
             controller.params.cp_inside_after=1e9``) leaves the rows off from a scenario file or the command
             line, where ``None`` cannot be written.
-        w_cp_inside: weight of the CP-inside slack, in [1/m] and [1/m^2].
+        w_cp_inside: weight of the CP-inside slack, in [1/m] and [1/m^2]. 1e9 (first 1e10): the H1's
+            floor map's min 0.680 -> 0.711 (292.5 deg 0.68 -> 0.71), ``surena3``'s floor 0.879 -> 0.884, its
+            beam 0.777 -> 0.823, the G1's floor 0.812 either way (``docs/sweeps/2026-12-25-hip-horizon``).
         w_cp: CP error weight ``alpha_1 / alpha_5``, in [1/m^2]; default ``DEFAULT_W_CP`` (1e6), with
             ``paper = true`` Table I's 1.
         w_torque_rate: ``Hddot`` weight ``alpha_2 / alpha_6``, in [1/(N m/s)^2]; unset:
@@ -405,7 +407,7 @@ class CpMpcParams:
     cp_inside_margin: float | None = 0.01
     cp_inside_stride: int = 2
     cp_inside_after: float = 0.2
-    w_cp_inside: float = 1e10
+    w_cp_inside: float = 1e9
     w_cp: tuple[float, float] | None = None
     w_torque_rate: tuple[float, float] | None = None
     w_torque_rate_return: tuple[float, float] | None = (0.01, 0.001)

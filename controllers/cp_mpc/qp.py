@@ -74,7 +74,7 @@ class AxisWeights:
     cop: float = 0.0
     terminal: float = 1e9
     angle_slack: float = 1e9
-    cp_inside_slack: float = 1e10
+    cp_inside_slack: float = 1e9
 
 
 @dataclass(frozen=True)

@@ -139,6 +139,19 @@ def knee_range_kept_bent(
     return np.array([lo, min(hi, floor)])
 
 
+def knee_stands_straighter(knee_range: np.ndarray, standing_rad: float, min_flex_rad: float) -> bool:
+    """Whether a knee stands less bent than ``min_flex_rad`` (the Unitree G1's ``stand``: 0 rad).
+
+    :func:`knee_range_kept_bent` then puts its straight-side floor at the standing posture. ``knee_range``
+    is the knee's own range ``[lower, upper]`` in [rad] (bent = the side of the larger range).
+    """
+    if min_flex_rad <= 0:
+        return False
+    lo, hi = float(knee_range[0]), float(knee_range[1])
+    bend_rad = standing_rad if abs(hi) >= abs(lo) else -standing_rad
+    return bend_rad < min_flex_rad
+
+
 class MujocoPlant:
     """The robot in MuJoCo with the whole-body layer, as a :class:`~surena_sim.plants.base.Plant`.
 
@@ -370,12 +383,19 @@ class MujocoPlant:
             sag = 0.0 if self.scene.swing_sides else rb.upper_body_sag_m(self.scene.robot_model, robot=robot)
             gains = dataclasses.replace(gains, com_height_sag_m=sag)
         knee_floor = gains.knee_min_flex_single_rad if self.scene.swing_sides else gains.knee_min_flex_rad
+        straight_knees = False
         for side in self.scene.stance_sides:
             joint = m.joint(robot.leg(side).knee)
             bent = float(self.scene.initial_qpos[joint.qposadr[0]])
+            straight_knees |= knee_stands_straighter(joint_range[joint.dofadr[0] - 6], bent, knee_floor)
             joint_range[joint.dofadr[0] - 6] = knee_range_kept_bent(
                 joint_range[joint.dofadr[0] - 6], bent, knee_floor, gains.limit_margin_rad
             )
+        limit_horizon = np.full(na, gains.limit_horizon_s)
+        hip_horizon = gains.hip_pitch_limit_horizon_s  # see WholeBodyGains
+        if straight_knees and not self.scene.swing_sides and hip_horizon is not None:
+            hips = actuated_mask(robot.leg(s).hip_pitch for s in SIDES)
+            limit_horizon[hips] = hip_horizon
         return WholeBodyLayer(
             pin_model,
             {s: robot.leg(s).sole_site for s in SIDES},
@@ -399,6 +419,7 @@ class MujocoPlant:
             leg_geom_model=m,
             vertical_dofs=verticals,
             joint_friction=m.dof_frictionloss.copy(),
+            limit_horizon_s=limit_horizon,
         )
 
     def inner_sole_corners(self, side: str) -> np.ndarray:
