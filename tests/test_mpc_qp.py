@@ -94,8 +94,12 @@ def test_proxqp_kkt_and_daqp_agree(params, bounds, cp_inside):
         res = ws.solve(d)
         assert res.ok, res.status
         if res.fallback != "none":
-            # the paper's nearly singular cost can exhaust ProxQP's iterations: the workspace fell back
-            assert params.get("paper"), res.status
+            # the paper's nearly singular cost can exhaust ProxQP's iterations, and so can one warm start
+            # from an unrelated state with the CP-inside rows' slack (weight 1e9; none at 1e10 or 3e9): the
+            # workspace fell back to daqp, whose plan it returns
+            assert params.get("paper") or cp_inside is not None, res.status
+            if not params.get("paper"):
+                np.testing.assert_allclose(res.z, solve_daqp(d)[0], atol=1e-6)
             n_fallback += 1
             continue
         qp = ws._qp
@@ -120,7 +124,7 @@ def test_proxqp_kkt_and_daqp_agree(params, bounds, cp_inside):
         n_active += int(at_box.any() or at_row.any())
     assert n_active + n_fallback >= n_states // 2, (n_active, n_fallback)  # active constraints exercised
     if not params.get("paper"):
-        assert n_fallback == 0
+        assert n_fallback <= (0 if cp_inside is None else 1), n_fallback
 
 
 def test_fifty_states_with_active_constraints_default_formulation():
@@ -326,16 +330,18 @@ def _plan_from_a_lean_with_the_cp_near_the_edge(cp_inside):
 
 def test_the_cp_inside_rows_keep_a_returning_plan_from_taking_the_cp_out():
     """Without the rows the plan returns the torso first and takes the CP past the CoP's reach (the flywheel
-    to fetch it later); with them (1 cm inside) it never lets the CP further out than it is: the slack is
-    the excursion it starts with, and it turns further into the lean at once to bring the CP in."""
+    to fetch it later); with them (1 cm inside, the default slack weight 1e9) it lets the CP at most 1 mm
+    further out than it is (0.8 mm measured; 6.7 mm without the rows), the slack is the largest excursion at
+    the rows' knots, it turns further into the lean at once (+3.6 N m measured) to bring the CP in, and the
+    CP ends inside. (With the first weight, 1e10: no further out at all, +10 N m.)"""
     x0, free = _plan_from_a_lean_with_the_cp_near_the_edge(None)
-    assert free.states[:, 1].max() > 0.115 + 1e-3 and abs(free.cp_inside_slack_m) < 1e-9
+    assert free.states[:, 1].max() > x0[1] + 5e-3 and abs(free.cp_inside_slack_m) < 1e-9
     x0, kept = _plan_from_a_lean_with_the_cp_near_the_edge((-0.105, 0.105))
-    assert kept.states[:, 1].max() <= x0[1] + 1e-6
+    assert kept.states[:, 1].max() <= x0[1] + 1e-3
     knots = CpMpcController({}, ROBOT).axes[0].qp.cp_inside_knots
     assert len(knots) == 15 and knots[-1] == len(kept.states) - 1
     assert kept.cp_inside_slack_m == pytest.approx(kept.states[knots, 1].max() - 0.105, abs=1e-6)
-    assert kept.states[0, 3] > free.states[0, 3] + 10.0  # the hip strategy fetches the CP first
+    assert kept.states[0, 3] > free.states[0, 3] + 2.0  # the hip strategy fetches the CP first
     assert kept.states[-1, 1] <= 0.095 + 1e-4
 
 
