@@ -310,6 +310,12 @@ def test_h1_brings_its_cp_back_from_the_sole_edge_after_a_deep_bow():
     assert np.nanmax(col["cop_outside_m"]) <= 1e-9
 
 
+def _hip_pitch_dofs(plant) -> list[int]:
+    """The two hip pitch hinges' indices in the actuated order, found by name in the MuJoCo model."""
+    robot = plant.robot_description
+    return [plant.model.joint(robot.leg(s).hip_pitch).dofadr[0] - 6 for s in ("left", "right")]
+
+
 @pytest.mark.parametrize(
     ("name", "scenario", "longer"),
     [
@@ -335,8 +341,7 @@ def test_hip_pitch_rows_look_further_ahead_where_the_knees_stand_straight(name, 
         assert (max(knees) < g.knee_min_flex_rad) == (name == "unitree_g1")
     horizon = np.full(m.nv - 6, g.limit_horizon_s)
     if longer:
-        hips = [m.joint(robot.leg(s).hip_pitch).dofadr[0] - 6 for s in ("left", "right")]
-        horizon[hips] = g.hip_pitch_limit_horizon_s
+        horizon[_hip_pitch_dofs(plant)] = g.hip_pitch_limit_horizon_s
     assert g.hip_pitch_limit_horizon_s > g.limit_horizon_s
     np.testing.assert_array_equal(plant.wbc.builder.limit_horizon_s, horizon)
 
@@ -351,8 +356,7 @@ def _g1_forward_com_push(impulse_ns: float, hip_pitch_horizon: bool) -> dict:
     sc = resolve_scenario("quiet-stance", None, ["robot.name=unitree_g1", push, "duration=6.1"], None)
     ctrl, plant = build_closed_loop(sc)
     builder = plant.wbc.builder
-    robot = plant.robot_description
-    hips = [plant.model.joint(robot.leg(s).hip_pitch).dofadr[0] - 6 for s in ("left", "right")]
+    hips = _hip_pitch_dofs(plant)
     horizon = builder.limit_horizon_s
     assert np.all(horizon[hips] == plant.wbc.gains.hip_pitch_limit_horizon_s)
     if not hip_pitch_horizon:

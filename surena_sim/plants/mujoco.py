@@ -115,6 +115,11 @@ def gains_for_mass(mass_kg: float) -> WholeBodyGains:
     )
 
 
+def knee_bends_positive(knee_range: np.ndarray) -> bool:
+    """Whether a knee bends towards positive angles (its larger side of ``[lower, upper]``, in [rad])."""
+    return abs(float(knee_range[1])) >= abs(float(knee_range[0]))
+
+
 def knee_range_kept_bent(
     knee_range: np.ndarray, standing_rad: float, min_flex_rad: float, margin_rad: float
 ) -> np.ndarray:
@@ -132,7 +137,7 @@ def knee_range_kept_bent(
     lo, hi = float(knee_range[0]), float(knee_range[1])
     if min_flex_rad <= 0:
         return np.array([lo, hi])
-    if abs(hi) >= abs(lo):  # bends positive
+    if knee_bends_positive(knee_range):
         floor = min(min_flex_rad, standing_rad) - margin_rad
         return np.array([max(lo, floor), hi])
     floor = max(-min_flex_rad, standing_rad) + margin_rad
@@ -143,12 +148,11 @@ def knee_stands_straighter(knee_range: np.ndarray, standing_rad: float, min_flex
     """Whether a knee stands less bent than ``min_flex_rad`` (the Unitree G1's ``stand``: 0 rad).
 
     :func:`knee_range_kept_bent` then puts its straight-side floor at the standing posture. ``knee_range``
-    is the knee's own range ``[lower, upper]`` in [rad] (bent = the side of the larger range).
+    is the knee's own range ``[lower, upper]`` in [rad] (:func:`knee_bends_positive`).
     """
     if min_flex_rad <= 0:
         return False
-    lo, hi = float(knee_range[0]), float(knee_range[1])
-    bend_rad = standing_rad if abs(hi) >= abs(lo) else -standing_rad
+    bend_rad = standing_rad if knee_bends_positive(knee_range) else -standing_rad
     return bend_rad < min_flex_rad
 
 
